@@ -1,6 +1,6 @@
 //! Pre/post-processing overhead of one SAM decoder call on a 20 MP photo (5472 × 3648),
-//! beyond the model itself (target ≤ 5 ms), plus the thresholding step alone and the
-//! weight-free segmenter for scale.
+//! beyond the model itself (target ≤ 5 ms) for both mask readouts, plus the thresholding
+//! step alone and the weight-free segmenter for scale.
 //!
 //! Needs Python with `onnx` and `onnxruntime` (`ASHLAR_PYTHON`, else `python3`) to write the
 //! tiny test models: `cargo bench --features sam --bench segment`.
@@ -13,6 +13,7 @@ use std::time::{Duration, Instant};
 use ashlar::algo::segment::classic::ClassicSegmenter;
 use ashlar::algo::segment::{Prompt, Segmenter};
 use ashlar::inference::decoder::threshold_logits;
+use ashlar::inference::upsample::mask_from_low_res;
 use ashlar::inference::{Embedding, SamDecoder};
 
 const W: u32 = 5472;
@@ -36,6 +37,17 @@ fn main() {
         .collect();
     println!("threshold_logits 20 MP: median {:?}", median(runs));
     drop(logits);
+    let low_res: Vec<f32> = (0..256 * 256)
+        .map(|i| 900.0 - ((i % 256) as f32 - 100.0).powi(2) - ((i / 256) as f32 - 80.0).powi(2))
+        .collect();
+    let runs: Vec<Duration> = (0..20)
+        .map(|_| {
+            let t = Instant::now();
+            std::hint::black_box(mask_from_low_res(&low_res, W, H));
+            t.elapsed()
+        })
+        .collect();
+    println!("mask_from_low_res 20 MP: median {:?}", median(runs));
 
     let dir = std::env::temp_dir().join(format!("ashlar-bench-sam-{}", std::process::id()));
     let python = std::env::var_os("ASHLAR_PYTHON").unwrap_or_else(|| "python3".into());
@@ -51,34 +63,44 @@ fn main() {
         );
         return;
     }
-    let mut decoder = match SamDecoder::load(&dir.join("decoder_single.onnx")) {
-        Ok(d) => d,
-        Err(e) => {
-            eprintln!("{e}; skipping the decoder bench");
-            return;
-        }
-    };
     let embedding = Embedding {
         shape: vec![1, 256, 64, 64],
         data: vec![0.0; 256 * 64 * 64],
         image_size: (W, H),
     };
     let prompt = Prompt::click(2000.0, 1500.0, true);
-    let (mut totals, mut models, mut overheads) = (Vec::new(), Vec::new(), Vec::new());
-    for _ in 0..8 {
-        let masks = decoder.decode(&embedding, &prompt).expect("decode");
-        std::hint::black_box(masks);
-        let t = decoder.last_timing();
-        totals.push(t.total);
-        models.push(t.model);
-        overheads.push(t.overhead());
+    // decoder_single: masks unrelated to its low-res output, so the full-size logits are
+    // read; decoder_post: masks made by SAM's post-processing, so the low-res path is used
+    // after the first (checking) call.
+    for (file, label) in [
+        ("decoder_single.onnx", "full-size readout"),
+        ("decoder_post.onnx", "low-res readout"),
+    ] {
+        let mut decoder = match SamDecoder::load(&dir.join(file)) {
+            Ok(d) => d,
+            Err(e) => {
+                eprintln!("{e}; skipping the decoder bench");
+                return;
+            }
+        };
+        decoder.decode(&embedding, &prompt).expect("decode");
+        let (mut totals, mut models, mut overheads) = (Vec::new(), Vec::new(), Vec::new());
+        for _ in 0..8 {
+            let masks = decoder.decode(&embedding, &prompt).expect("decode");
+            std::hint::black_box(masks);
+            let t = decoder.last_timing();
+            totals.push(t.total);
+            models.push(t.model);
+            overheads.push(t.overhead());
+        }
+        println!(
+            "SAM decode 20 MP ({label}, {:?}): total {:?}, model {:?}, overhead {:?} (median of 8)",
+            decoder.readout(),
+            median(totals),
+            median(models),
+            median(overheads)
+        );
     }
-    println!(
-        "SAM decode 20 MP (test decoder): total {:?}, model {:?}, overhead {:?} (median of 8)",
-        median(totals),
-        median(models),
-        median(overheads)
-    );
     let _ = std::fs::remove_dir_all(&dir);
 
     let image = Arc::new(image::RgbImage::from_fn(W, H, |x, y| {

@@ -18,6 +18,10 @@ decoder.onnx      SAM's ONNX decoder signature with M = 4 masks; decoder_single.
                   and "a box is present" holds, as SAM's ONNX example prescribes.
                   iou_predictions = [0.8, 0.5, 0.95, 0.7] (M = 4) or [0.8];
                   low_res_masks = mask_input * has_mask_input + 1 for every m.
+decoder_post.onnx SAM's signature with M = 1 whose masks are made from low_res_masks exactly
+                  as SAM's export post-processes them (Resize linear half_pixel to 1024x1024,
+                  crop to the resized image, Resize to orig_im_size): low_res_masks =
+                  12^2 - |q - p/4|^2 over the 256 grid q, p = first point in the 1024 frame.
 
 Usage: make_test_sam.py OUT_DIR
 """
@@ -188,6 +192,71 @@ def decoder(path, factors, scores):
     save(graph, path)
 
 
+def decoder_post(path):
+    n = []
+    add = lambda op, ins, out, **kw: n.append(helper.make_node(op, ins, [out], **kw)) or out
+    n += [
+        const("i0", 0, np.int64),
+        const("i1", 1, np.int64),
+        const("half", 0.5),
+        const("quarter", 0.25),
+        const("side", 1024.0),
+        const("r2", 144.0),
+        const("grid", np.arange(256, dtype=np.float32)),
+        const("col", [1, 256], np.int64),
+        const("row", [256, 1], np.int64),
+        const("low_shape", [1, 1, 256, 256], np.int64),
+        const("up_sizes", [1, 1, 1024, 1024], np.int64),
+        const("lead", [1, 1], np.int64),
+        const("zeros2", [0, 0], np.int64),
+        const("axes23", [2, 3], np.int64),
+        const("unsq", [0], np.int64),
+        const("iou", np.array([[0.9]], np.float32)),
+    ]
+    first = add("Gather", ["point_coords", "i0"], "first_all", axis=1)
+    px = add("Mul", [add("Gather", [first, "i0"], "px1024", axis=1), "quarter"], "px")
+    py = add("Mul", [add("Gather", [first, "i1"], "py1024", axis=1), "quarter"], "py")
+    dx = add("Sub", [add("Reshape", ["grid", "col"], "gx"), px], "dx")
+    dy = add("Sub", [add("Reshape", ["grid", "row"], "gy"), py], "dy")
+    d2 = add("Add", [add("Mul", [dx, dx], "dx2"), add("Mul", [dy, dy], "dy2")], "d2")
+    low = add("Reshape", [add("Sub", ["r2", d2], "low2d"), "low_shape"], "low_res_masks")
+    up = add("Resize", [low, "", "", "up_sizes"], "up", mode="linear", coordinate_transformation_mode="half_pixel")
+    h = add("Gather", ["orig_im_size", "i0"], "h", axis=0)
+    w = add("Gather", ["orig_im_size", "i1"], "w", axis=0)
+    scale = add("Div", ["side", add("Max", [h, w], "long")], "scale")
+    rh = add("Floor", [add("Add", [add("Mul", [scale, h], "sh"), "half"], "sh5")], "rh")
+    rw = add("Floor", [add("Add", [add("Mul", [scale, w], "sw"), "half"], "sw5")], "rw")
+    ends = add(
+        "Cast",
+        [add("Concat", [add("Unsqueeze", [rh, "unsq"], "rh1"), add("Unsqueeze", [rw, "unsq"], "rw1")], "ends_f", axis=0)],
+        "ends",
+        to=TensorProto.INT64,
+    )
+    crop = add("Slice", [up, "zeros2", ends, "axes23"], "crop")
+    size = add("Concat", ["lead", add("Cast", ["orig_im_size"], "orig_i", to=TensorProto.INT64)], "out_sizes", axis=0)
+    add("Resize", [crop, "", "", size], "masks", mode="linear", coordinate_transformation_mode="half_pixel")
+    add("Identity", ["iou"], "iou_predictions")
+    f = TensorProto.FLOAT
+    graph = helper.make_graph(
+        n,
+        "test_sam_decoder_post",
+        [
+            helper.make_tensor_value_info("image_embeddings", f, [1, 256, 64, 64]),
+            helper.make_tensor_value_info("point_coords", f, [1, "N", 2]),
+            helper.make_tensor_value_info("point_labels", f, [1, "N"]),
+            helper.make_tensor_value_info("mask_input", f, [1, 1, 256, 256]),
+            helper.make_tensor_value_info("has_mask_input", f, [1]),
+            helper.make_tensor_value_info("orig_im_size", f, [2]),
+        ],
+        [
+            helper.make_tensor_value_info("masks", f, [1, 1, "H", "W"]),
+            helper.make_tensor_value_info("iou_predictions", f, [1, 1]),
+            helper.make_tensor_value_info("low_res_masks", f, [1, 1, 256, 256]),
+        ],
+    )
+    save(graph, path)
+
+
 def main():
     if len(sys.argv) != 2:
         sys.exit(__doc__)
@@ -197,6 +266,7 @@ def main():
     encoder_raw(os.path.join(out, "encoder_raw.onnx"))
     decoder(os.path.join(out, "decoder.onnx"), [1.0, 0.5, 1.0, 1.5], [0.8, 0.5, 0.95, 0.7])
     decoder(os.path.join(out, "decoder_single.onnx"), [1.0], [0.8])
+    decoder_post(os.path.join(out, "decoder_post.onnx"))
 
 
 if __name__ == "__main__":

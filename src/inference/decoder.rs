@@ -6,8 +6,14 @@
 //!
 //! Exports with `return_single_mask=False` give M = 4: mask 0 answers a single-mask
 //! request, masks 1–3 are the multi-mask candidates (as `SamPredictor` does). Other M are
-//! taken as they come. A mask is `logits > 0`; thresholding a 20 MP mask is the hot part,
-//! so it runs in parallel over the borrowed output buffer with one allocation per mask.
+//! taken as they come. A mask is `logits > 0`.
+//!
+//! Reading a 20 MP mask's 80 MB of full-size logits is the hot part, so on its first call a
+//! decoder checks whether the model's `masks` are SAM's own post-processing of its
+//! `low_res_masks` (as every export of `SamOnnxModel` is) by computing both; if they agree,
+//! later calls build masks from the 256 KB of low-res logits instead
+//! ([`upsample`](super::upsample)). Models whose outputs disagree (or lack `low_res_masks`)
+//! keep thresholding the full-size logits, in parallel over the borrowed output buffer.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -19,6 +25,7 @@ use rayon::prelude::*;
 
 use super::preprocess::prompt_tensors;
 use super::session::open;
+use super::upsample::mask_from_low_res;
 use super::{Embedding, SamError};
 use crate::algo::segment::{LOW_RES_SIDE, LowResMask, Mask, Prompt, ScoredMask};
 
@@ -37,7 +44,7 @@ const OUTPUTS: [&str; 2] = ["masks", "iou_predictions"];
 /// Where the time of the last decode went.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct DecodeTiming {
-    /// Inside `Session::run`.
+    /// Inside `Session::run`, plus releasing the tensors it returned.
     pub model: Duration,
     /// The whole `decode` call, pre/post-processing included.
     pub total: Duration,
@@ -50,10 +57,26 @@ impl DecodeTiming {
     }
 }
 
+/// Where masks are read from (see the module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MaskReadout {
+    /// Not decided yet: the first decode compares both.
+    Unchecked,
+    /// The low-res logits, post-processed here.
+    LowRes,
+    /// The model's full-size logits.
+    FullSize,
+}
+
+/// Largest fraction of pixels on which the two readouts may differ (float rounding at the
+/// zero level) for the low-res path to be trusted.
+const READOUT_TOLERANCE: f64 = 1e-4;
+
 /// A loaded decoder session.
 pub struct SamDecoder {
     session: Session,
     last_timing: DecodeTiming,
+    readout: MaskReadout,
 }
 
 impl SamDecoder {
@@ -80,7 +103,13 @@ impl SamDecoder {
         Ok(Self {
             session,
             last_timing: DecodeTiming::default(),
+            readout: MaskReadout::Unchecked,
         })
+    }
+
+    /// Where this decoder reads masks from.
+    pub fn readout(&self) -> MaskReadout {
+        self.readout
     }
 
     /// Timing of the last successful [`decode`](Self::decode).
@@ -152,23 +181,40 @@ impl SamDecoder {
             Some(v) => Some(v.try_extract_tensor::<f32>().map_err(run)?.1),
             None => None,
         };
-        let mut out: Vec<ScoredMask> = select(m, scores, prompt.multimask)
+        let low_res_of = |k: usize| {
+            low_res
+                .filter(|l| l.len() >= (k + 1) * low_res_len)
+                .map(|l| &l[k * low_res_len..(k + 1) * low_res_len])
+        };
+        let chosen = select(m, scores, prompt.multimask);
+        if self.readout == MaskReadout::Unchecked {
+            self.readout = check_readout(&chosen, logits, plane, low_res_of, w, h);
+        }
+        let readout = self.readout;
+        let mut out: Vec<ScoredMask> = chosen
             .into_iter()
-            .map(|k| ScoredMask {
-                mask: threshold_logits(&logits[k * plane..(k + 1) * plane], w, h),
-                score: scores[k],
-                low_res: low_res
-                    .filter(|l| l.len() >= (k + 1) * low_res_len)
-                    .map(|l| {
-                        Arc::new(LowResMask {
-                            logits: l[k * low_res_len..(k + 1) * low_res_len].to_vec(),
-                        })
-                    }),
+            .map(|k| {
+                let full = || threshold_logits(&logits[k * plane..(k + 1) * plane], w, h);
+                let mask = match (readout, low_res_of(k)) {
+                    (MaskReadout::LowRes, Some(l)) => {
+                        mask_from_low_res(l, w, h).unwrap_or_else(full)
+                    }
+                    _ => full(),
+                };
+                ScoredMask {
+                    mask,
+                    score: scores[k],
+                    low_res: low_res_of(k).map(|l| Arc::new(LowResMask { logits: l.to_vec() })),
+                }
             })
             .collect();
         out.sort_by(|a, b| b.score.total_cmp(&a.score));
+        // Releasing the model's own output tensors (80 MB of full-size logits on a 20 MP
+        // photo, whether read or not) is the model's cost, not post-processing.
+        let release_start = Instant::now();
+        drop(outputs);
         self.last_timing = DecodeTiming {
-            model,
+            model: model + release_start.elapsed(),
             total: start.elapsed(),
         };
         Ok(out)
@@ -185,6 +231,36 @@ fn select(m: usize, scores: &[f32], multimask: bool) -> Vec<usize> {
             .max_by(|&a, &b| scores[a].total_cmp(&scores[b]))
             .into_iter()
             .collect(),
+    }
+}
+
+/// Whether the model's full-size masks are SAM's post-processing of its low-res masks,
+/// judged on the first chosen mask.
+fn check_readout<'a>(
+    chosen: &[usize],
+    logits: &[f32],
+    plane: usize,
+    low_res_of: impl Fn(usize) -> Option<&'a [f32]>,
+    w: u32,
+    h: u32,
+) -> MaskReadout {
+    let Some(&k) = chosen.first() else {
+        return MaskReadout::Unchecked;
+    };
+    let Some(upsampled) = low_res_of(k).and_then(|l| mask_from_low_res(l, w, h)) else {
+        return MaskReadout::FullSize;
+    };
+    let full = threshold_logits(&logits[k * plane..(k + 1) * plane], w, h);
+    let differing = full
+        .as_slice()
+        .iter()
+        .zip(upsampled.as_slice())
+        .filter(|(a, b)| a != b)
+        .count();
+    if differing as f64 <= READOUT_TOLERANCE * plane as f64 {
+        MaskReadout::LowRes
+    } else {
+        MaskReadout::FullSize
     }
 }
 

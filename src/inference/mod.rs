@@ -20,13 +20,14 @@ pub mod sam;
 mod session;
 #[cfg(test)]
 mod testing;
+pub mod upsample;
 pub mod worker;
 
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
 pub use cache::{DiskCache, MemoryCache};
-pub use decoder::{DecodeTiming, SamDecoder};
+pub use decoder::{DecodeTiming, MaskReadout, SamDecoder};
 pub use encoder::{EncoderInput, SamEncoder};
 pub use runtime::{RuntimeSearch, environment, find_runtime};
 pub use sam::{SamModelPaths, SamSegmenter};

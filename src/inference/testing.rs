@@ -288,3 +288,42 @@ fn service_caches_in_memory_and_on_disk_and_recomputes_corrupt_entries() {
     drop(service);
     std::fs::remove_dir_all(&cache_dir).unwrap();
 }
+
+#[test]
+fn low_res_readout_is_trusted_only_when_it_reproduces_the_models_masks() {
+    let dir = models();
+    let embedding = |w: u32, h: u32| super::Embedding {
+        shape: vec![1, 256, 64, 64],
+        data: vec![0.0; 256 * 64 * 64],
+        image_size: (w, h),
+    };
+    for (w, h, x, y) in [
+        (640, 480, 400.0, 300.0),
+        (480, 640, 100.0, 500.0),
+        (333, 517, 200.0, 90.0),
+    ] {
+        // A fresh decoder's first call reads ORT's own full-size masks (made by its Resize
+        // kernels); the second call of the same decoder takes the low-res path.
+        let mut decoder = SamDecoder::load(&dir.join("decoder_post.onnx")).unwrap();
+        assert_eq!(decoder.readout(), super::MaskReadout::Unchecked);
+        let prompt = click(x, y);
+        let full = decoder.decode(&embedding(w, h), &prompt).unwrap();
+        assert_eq!(decoder.readout(), super::MaskReadout::LowRes, "{w}×{h}");
+        let fast = decoder.decode(&embedding(w, h), &prompt).unwrap();
+        let differing = full[0]
+            .mask
+            .as_slice()
+            .iter()
+            .zip(fast[0].mask.as_slice())
+            .filter(|(a, b)| a != b)
+            .count();
+        assert!(differing <= 2, "{w}×{h}: {differing} pixels differ");
+        let (cx, cy, n) = centroid(&fast[0].mask);
+        assert!(n > 100 && (cx - f64::from(x)).abs() < 3.0 && (cy - f64::from(y)).abs() < 3.0);
+    }
+    // The disk decoder's low-res output (a constant) is not its masks: it stays full-size.
+    let mut disk = SamDecoder::load(&dir.join("decoder_single.onnx")).unwrap();
+    disk.decode(&embedding(320, 240), &click(100.0, 100.0))
+        .unwrap();
+    assert_eq!(disk.readout(), super::MaskReadout::FullSize);
+}
