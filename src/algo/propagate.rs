@@ -57,13 +57,17 @@ impl Default for PropagateParams {
     fn default() -> Self {
         Self {
             normal_k: 16,
-            // Measured on the demo scene (12 oblique photos, GT masks, no growth): splat 2 /
-            // tolerance 1 labels 36 % of the anomaly points at 98–99 % precision; splat 1 /
-            // tolerance 3 labels 77 % at the same precision. Oblique views see walls at
-            // 50–70°, where depth varies across a footprint by more than its size.
-            splat_scale: 1.0,
-            depth_tolerance: 3.0,
-            border_erosion_px: 0,
+            // Measured on the demo scene (12 oblique photos, GT masks; sweep in
+            // BENCHMARKS.md, "Propagation accuracy"): splat 1 / tolerance 3 lets 2–3 % of
+            // the points near a patch outline take the neighbouring class (edge bleed and
+            // grazing views); splat 1.5 / tolerance 2 with 1 px of mask erosion labels
+            // fewer points from the photos but almost only right ones, and growth, which
+            // judges each point by its own colour, fills the rest: anomaly mIoU 0.94 →
+            // 0.97 with all photos. Larger splats or 2 px of erosion starve small or
+            // grazing patches of seeds.
+            splat_scale: 1.5,
+            depth_tolerance: 2.0,
+            border_erosion_px: 1,
             fusion: FusionParams::default(),
             growing: GrowingParams::default(),
             outliers: None,

@@ -41,14 +41,21 @@ pub struct PropagateArgs {
     /// Largest angle between the expansion vector and the class plane, degrees.
     #[arg(long, value_name = "DEG")]
     pub plane_angle: Option<f32>,
-    /// Largest CIELAB colour difference to the class colour.
+    /// Largest CIELAB colour difference to the class colour (uniform classes).
     #[arg(long, value_name = "X")]
     pub delta_e: Option<f32>,
+    /// Textured classes may grow within this many RMS ΔE of their seeds' colour spread
+    /// (0 = one threshold for every class).
+    #[arg(long, value_name = "K")]
+    pub delta_e_spread: Option<f32>,
+    /// Largest colour threshold a textured class may reach.
+    #[arg(long, value_name = "X")]
+    pub textured_delta_e: Option<f32>,
     /// Compare normals with the class's mean normal instead of the local one.
     #[arg(long)]
     pub global_normal: bool,
-    /// Mask border erosion in pixels (against edge bleed).
-    #[arg(long, value_name = "PX", default_value_t = 0)]
+    /// Mask border erosion in pixels (against edge bleed; growth relabels the border).
+    #[arg(long, value_name = "PX", default_value_t = 1)]
     pub erode: u32,
     /// Remove statistical outliers (k = 16, 2σ) from growth.
     #[arg(long)]
@@ -181,6 +188,12 @@ fn params(args: &PropagateArgs, gsd_m: f32) -> PropagateParams {
     }
     if let Some(v) = args.delta_e {
         growing.max_delta_e = v;
+    }
+    if let Some(v) = args.delta_e_spread {
+        growing.delta_e_per_spread = v;
+    }
+    if let Some(v) = args.textured_delta_e {
+        growing.max_textured_delta_e = v;
     }
     if args.global_normal {
         growing.normal_reference = NormalReference::Global;

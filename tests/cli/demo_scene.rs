@@ -131,32 +131,43 @@ fn projected_labels_do_not_see_through_occluders() {
 
 #[test]
 fn growth_from_three_images_adds_correct_points() {
+    // Seed 002 labels a few photos chosen to cover the object. These three (IMG_0004 from
+    // the outer side, IMG_0007 with the wide lens from the inner side along the wall,
+    // IMG_0009 from the inner side) together see every anomaly patch that any photo of
+    // this scene sees; they are the three whose projected labels cover the most anomaly
+    // points of all 220 triples. A patch none of them sees can only be reached by growth.
     let dir = Scratch::new("demo-three");
-    let masks = masks_of(&dir, &["IMG_0002", "IMG_0006", "IMG_0010"]);
+    let masks = masks_of(&dir, &["IMG_0004", "IMG_0007", "IMG_0009"]);
     let (projected, _) = propagate(&dir, &masks, &["--no-grow"]);
     let (grown, table) = propagate(&dir, &masks, &[]);
     let truth = truth();
     let labelled = |v: &[u16]| v.iter().filter(|c| **c != 0).count();
     assert!(
-        labelled(&grown) > labelled(&projected) + 10_000,
+        labelled(&grown) > labelled(&projected) + 40_000,
         "growth added too little:\n{table}"
     );
+    let count = |v: &[u16], class: u16| v.iter().filter(|c| **c == class).count();
     for class in ANOMALIES {
+        // Seed 002 Table 2: every anomaly class has more points after growing.
+        assert!(
+            count(&grown, class) > count(&projected, class) + 100,
+            "class {class} did not grow:\n{table}"
+        );
         let (before, after) = (iou(&projected, &truth, class), iou(&grown, &truth, class));
         assert!(
-            after >= before - 0.01,
+            after >= before + 0.05,
             "class {class}: IoU {before:.3} → {after:.3}"
         );
         let p = precision(&grown, &truth, class);
-        assert!(p >= 0.93, "class {class}: precision after growing {p:.3}");
+        assert!(p >= 0.97, "class {class}: precision after growing {p:.3}");
     }
     let miou = ANOMALIES
         .iter()
         .map(|&c| iou(&grown, &truth, c))
         .sum::<f64>()
         / 4.0;
-    // Issue target 0.90; measured 0.72 on this scene (see the issue note).
-    assert!(miou >= 0.65, "anomaly mIoU from three photos {miou:.3}");
+    // Issue target 0.90; measured 0.959 (BENCHMARKS.md, "Propagation accuracy").
+    assert!(miou >= 0.95, "anomaly mIoU from three photos {miou:.3}");
     println!("{table}anomaly mIoU {miou:.3}");
 }
 
@@ -173,8 +184,10 @@ fn all_images_label_most_anomaly_points() {
         .sum::<f64>()
         / 4.0;
     println!("{table}anomaly mIoU {miou:.3}");
-    // Issue target 0.97; measured 0.94 on this scene (see the issue note).
-    assert!(miou >= 0.9, "anomaly mIoU {miou:.3}");
+    // Issue target 0.97; measured 0.967. A lichen patch on the vault soffit (7.5 % of the
+    // lichen points) is hidden from every photo and surrounded by stone, so nothing can
+    // label it: lichen IoU is at most 0.925 here (BENCHMARKS.md, "Propagation accuracy").
+    assert!(miou >= 0.96, "anomaly mIoU {miou:.3}");
     assert!(iou(&pred, &truth, class_id::STONE) >= 0.9);
 }
 
@@ -323,4 +336,106 @@ fn mesh_objects_from_masks_match_true_triangles() {
         "one object per merlon"
     );
     assert!(miou >= 0.9, "mesh object mIoU {miou:.3}");
+}
+
+/// The (ASPRS code, instance) pairs of `--pairs` output of scripts/check_las.py.
+fn laspy_pairs(text: &str) -> std::collections::BTreeMap<(u8, u32), usize> {
+    let line = text
+        .lines()
+        .find_map(|l| l.strip_prefix("pairs "))
+        .unwrap_or_else(|| panic!("no pairs line in:\n{text}"));
+    line.split_whitespace()
+        .map(|t| {
+            let v: Vec<&str> = t.split(':').collect();
+            (
+                (v[0].parse().unwrap(), v[1].parse().unwrap()),
+                v[2].parse().unwrap(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn propagate_writes_a_las_that_laspy_reads_with_classes_and_instances() {
+    // The issue's CI check: `ashlar propagate` on the demo scene, class and instance
+    // masks of every photo (SPEC §8 `--masks DIR` with `DIR/instances/`), `--out X.las`;
+    // laspy must read the same per-point (classification, instance) pairs Ashlar wrote,
+    // and those labels must be the scene's.
+    let dir = Scratch::new("demo-las");
+    let all: Vec<String> = (1..=12).map(|i| format!("IMG_{i:04}")).collect();
+    let names: Vec<&str> = all.iter().map(String::as_str).collect();
+    let masks = masks_of(&dir, &names);
+    std::fs::create_dir_all(masks.join("instances")).unwrap();
+    for name in &names {
+        let file = format!("{name}.png");
+        let from = demo_scene().join("gt/masks/instances").join(&file);
+        std::fs::copy(from, masks.join("instances").join(&file)).unwrap();
+    }
+    let out = dir.path("labels.las");
+    let run = ashlar(&[
+        "propagate",
+        demo_scene().to_str().unwrap(),
+        "--masks",
+        masks.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+
+    let python = std::env::var("ASHLAR_PYTHON").unwrap_or_else(|_| "python3".to_owned());
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/check_las.py");
+    let check = std::process::Command::new(python)
+        .arg(script)
+        .arg("--pairs")
+        .arg(&out)
+        .output()
+        .expect("python3 must be installed: run scripts/test.sh");
+    let text = stdout(&check);
+    assert!(
+        check.status.success(),
+        "laspy could not read the file (run scripts/test.sh to install laspy): {text}{}",
+        stderr(&check)
+    );
+    assert!(text.contains("version 1.4"), "{text}");
+    assert!(text.contains("points 300000"), "{text}");
+
+    let labels = ashlar::model::LabelSet::heritage_default();
+    let code = |class: u16| labels.get(class).unwrap().asprs_code;
+    let written = ashlar::io::read_point_cloud(&out, &labels).unwrap().labels;
+    let mut expected = std::collections::BTreeMap::new();
+    for (class, instance) in written.class.iter().zip(&written.instance) {
+        *expected.entry((code(*class), *instance)).or_insert(0usize) += 1;
+    }
+    assert_eq!(
+        laspy_pairs(&text),
+        expected,
+        "laspy reads what Ashlar wrote"
+    );
+
+    // The labels are the scene's: every anomaly class is present, and the instance ids
+    // are the merlons' object ids where they were set.
+    let truth = ashlar::io::ply::read_point_cloud(&demo_scene().join("gt/cloud_labels.ply"))
+        .unwrap()
+        .labels;
+    for class in ANOMALIES {
+        assert!(
+            expected.keys().any(|(c, _)| *c == code(class)),
+            "class {class} missing from the LAS"
+        );
+    }
+    let with_instance = written.instance.iter().filter(|i| **i != 0).count();
+    let agreeing = written
+        .instance
+        .iter()
+        .zip(&truth.instance)
+        .filter(|(p, t)| **p != 0 && p == t)
+        .count();
+    let true_instances = truth.instance.iter().filter(|i| **i != 0).count();
+    println!(
+        "{with_instance} points with an instance, {agreeing} agree with the truth, {true_instances} true"
+    );
+    // Measured: 12,959 points with an instance, 97.5 % of them the true one (the rest
+    // sit on merlon outlines), 99.7 % of the merlon points covered.
+    assert!(agreeing as f64 >= 0.96 * with_instance as f64);
+    assert!(with_instance as f64 >= 0.95 * true_instances as f64);
 }

@@ -10,7 +10,6 @@ use crate::algo::color::Lab;
 pub(super) struct Criteria {
     pub reference: NormalReference,
     pub radius2: f32,
-    max_delta_e2: f32,
     min_normal_cos: f32,
     max_plane_sin2: f32,
 }
@@ -25,7 +24,6 @@ impl Criteria {
         Self {
             reference: params.normal_reference,
             radius2: params.radius_m().powi(2),
-            max_delta_e2: params.max_delta_e.max(0.0).powi(2),
             min_normal_cos: params
                 .max_normal_angle_deg
                 .clamp(0.0, 180.0)
@@ -93,8 +91,8 @@ impl Candidates {
     }
 
     /// Counts the candidates of `range` that pass the three criteria from a member at `p`
-    /// with reference normal `n` and class colour `mean` (no NaN passes); they are then
-    /// [`Self::passed`] `0..count`.
+    /// with reference normal `n`, class colour `mean` and squared colour threshold
+    /// `max_delta_e2` (no NaN passes); they are then [`Self::passed`] `0..count`.
     pub fn scan(
         &mut self,
         range: Range<usize>,
@@ -102,6 +100,7 @@ impl Candidates {
         p: [f32; 3],
         n: [f32; 3],
         mean: Lab,
+        max_delta_e2: f32,
     ) -> usize {
         if self.passed.len() < range.len() {
             self.passed.resize(range.len(), 0);
@@ -119,7 +118,7 @@ impl Candidates {
             let cos = nx[j] * n[0] + ny[j] * n[1] + nz[j] * n[2];
             let along = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
             let ok = (d2 <= criteria.radius2)
-                & (de2 <= criteria.max_delta_e2)
+                & (de2 <= max_delta_e2)
                 & (cos >= criteria.min_normal_cos)
                 & (along * along <= criteria.max_plane_sin2 * d2);
             self.passed[count] = (start + j) as u32;

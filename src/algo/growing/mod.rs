@@ -9,8 +9,10 @@
 //! 2. expansion vector: `v = candidate − member` lies within `max_plane_angle_deg` of the
 //!    class plane, the plane perpendicular to `n` (`|v · n| ≤ sin θ · |v|`);
 //! 3. colour: the CIE76 ΔE*ab between the candidate's colour and the class colour (the
-//!    running mean of its members in CIELAB) is at most `max_delta_e` (skipped when the
-//!    cloud has no colours).
+//!    running mean of its members in CIELAB) is at most the class's threshold (skipped
+//!    when the cloud has no colours). The threshold is `max_delta_e`, raised for textured
+//!    classes to `delta_e_per_spread × σ` (σ = the RMS ΔE of the class's seeds from their
+//!    mean colour, measured once before the first wave), at most `max_textured_delta_e`.
 //!
 //! # Waves
 //! Growth runs in waves: wave 1 expands from the seeds, wave `w + 1` only from the points
@@ -21,9 +23,15 @@
 //! updated and a [`WaveProgress`] is published; the callback may stop the growth.
 //!
 //! # Defaults
-//! 20° for the normal, 20° for the plane and ΔE 12 (a clearly visible colour difference;
-//! stone texture varies by about ΔE 5) are starting values to be tuned on real scenes.
-//! A grown point's confidence is `1 − ΔE / max_delta_e` (1 without colours).
+//! 20° for the normal and 20° for the plane; ΔE 12 (a clearly visible colour difference)
+//! for uniform classes, up to 1.5 σ but at most ΔE 24 for textured ones. Measured on the
+//! demo scene (`BENCHMARKS.md`, "Propagation accuracy"): the two angles change nothing
+//! between 10° and 45° there (its faces are flat and meet at right angles), while the
+//! colour threshold decides the result. A single threshold cannot serve every class:
+//! lichen varies by σ ≈ 15 around its mean, so ΔE 12 stops it after a few waves, while
+//! ΔE ≥ 20 lets stone and vegetation flood the ground (ΔE 20–25 away). Seeds' own spread
+//! sets each class's threshold instead.
+//! A grown point's confidence is `1 − ΔE / threshold` (1 without colours).
 
 mod candidates;
 mod wave;
@@ -55,8 +63,13 @@ pub struct GrowingParams {
     pub max_normal_angle_deg: f32,
     /// Criterion 2: largest angle between expansion vector and class plane, degrees.
     pub max_plane_angle_deg: f32,
-    /// Criterion 3: largest CIE76 ΔE*ab to the class colour.
+    /// Criterion 3: largest CIE76 ΔE*ab to the class colour (classes of uniform colour).
     pub max_delta_e: f32,
+    /// Textured classes: the threshold rises to this many RMS ΔE of the seeds from their
+    /// mean colour (0 = every class uses `max_delta_e`).
+    pub delta_e_per_spread: f32,
+    /// Largest threshold a textured class may reach.
+    pub max_textured_delta_e: f32,
     /// Local or global reference normal.
     pub normal_reference: NormalReference,
     /// Classes allowed to grow; `None` lets every seeded class grow.
@@ -73,6 +86,8 @@ impl Default for GrowingParams {
             max_normal_angle_deg: 20.0,
             max_plane_angle_deg: 20.0,
             max_delta_e: 12.0,
+            delta_e_per_spread: 1.5,
+            max_textured_delta_e: 24.0,
             normal_reference: NormalReference::Local,
             classes: None,
             max_waves: 1_000_000,
@@ -84,6 +99,13 @@ impl GrowingParams {
     /// The search radius `radius_gsd_factor × gsd_m`, m.
     pub fn radius_m(&self) -> f32 {
         self.radius_gsd_factor * self.gsd_m
+    }
+
+    /// The colour threshold of a class whose seeds spread by `spread` (RMS ΔE) around
+    /// their mean colour.
+    pub fn delta_e_threshold(&self, spread: f32) -> f32 {
+        let textured = (self.delta_e_per_spread * spread).min(self.max_textured_delta_e);
+        self.max_delta_e.max(textured).max(0.0)
     }
 }
 

@@ -197,6 +197,58 @@ fn growth_stops_at_a_colour_boundary() {
 }
 
 #[test]
+fn textured_classes_grow_within_their_own_colour_spread() {
+    let mut rng = Rng::new(5);
+    let positions = jittered_plane(1.0, 0.5, 0.0, 0.01, &mut rng);
+    // Left half: a lichen-like texture, the two tones alternating point by point; right
+    // half grey. CIELAB (D65, from the CIE formulas in numpy): the tones are
+    // (73.1, −6.2, 60.8) and (47.5, −8.4, 42.9), ΔE 31.3 apart, so every textured point
+    // is ΔE 15.7 from their mean (σ = 15.7); the grey (46.4, 0, 0) is ΔE 54 from it.
+    let colors: Vec<[u8; 3]> = positions
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            if p[0] >= 0.5 {
+                [110, 110, 110]
+            } else if i % 2 == 0 {
+                [200, 180, 60]
+            } else {
+                [120, 115, 35]
+            }
+        })
+        .collect();
+    let scene = Scene {
+        normals: vec![[0.0, 0.0, 1.0]; positions.len()],
+        positions,
+        colors,
+    };
+    let run = |params: &GrowingParams| {
+        let mut labels = PointLabels::unlabeled(scene.positions.len());
+        scene.seed(&mut labels, [0.2, 0.25, 0.0], 0.05, 1);
+        let result = grow(&scene, &mut labels, params);
+        (labels, result)
+    };
+    // One threshold of ΔE 12 admits no textured point.
+    let uniform = GrowingParams {
+        delta_e_per_spread: 0.0,
+        ..params()
+    };
+    assert_eq!(run(&uniform).1.grown, 0);
+    // 1.5 σ ≈ 23.5 admits the whole texture and still stops at the grey.
+    let (labels, result) = run(&params());
+    assert!(result.grown > 2000);
+    for (p, c) in scene.positions.iter().zip(&labels.class) {
+        assert_eq!(*c == 1, p[0] < 0.5, "point {p:?} class {c}");
+    }
+    // The cap bounds the threshold: at most ΔE 15 admits nothing either.
+    let capped = GrowingParams {
+        max_textured_delta_e: 15.0,
+        ..params()
+    };
+    assert_eq!(run(&capped).1.grown, 0);
+}
+
+#[test]
 fn waves_are_reported_cancellable_and_deterministic() {
     let (scene, _) = crease(&mut Rng::new(3));
     let start = |labels: &mut PointLabels| {

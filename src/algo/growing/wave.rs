@@ -31,6 +31,8 @@ struct ClassState {
     normal_sum: [f64; 3],
     mean_lab: Lab,
     mean_normal: [f32; 3],
+    /// Colour threshold, ΔE.
+    max_delta_e: f32,
 }
 
 impl ClassState {
@@ -123,6 +125,7 @@ impl State {
                     normal_sum: [0.0; 3],
                     mean_lab: [0.0; 3],
                     mean_normal: [0.0; 3],
+                    max_delta_e: params.max_delta_e,
                 });
             }
         }
@@ -135,6 +138,18 @@ impl State {
             }
         }
         classes.iter_mut().for_each(ClassState::update_means);
+        if let Some(lab) = &lab {
+            let mut spread2 = vec![0.0f64; classes.len()];
+            for &slot in &frontier {
+                let ci = usize::from(class_index[usize::from(class[slot as usize])]);
+                let de2 = delta_e76_squared(lab[slot as usize], classes[ci].mean_lab);
+                spread2[ci] += f64::from(de2);
+            }
+            for (c, sum) in classes.iter_mut().zip(spread2) {
+                let spread = (sum / c.count.max(1) as f64).sqrt() as f32;
+                c.max_delta_e = params.delta_e_threshold(spread);
+            }
+        }
         Self {
             claims: (0..class.len())
                 .map(|_| AtomicU64::new(UNCLAIMED))
@@ -212,8 +227,10 @@ impl State {
                 let key = self.claims[slot as usize].load(Ordering::Relaxed);
                 let class = (key & 0xffff) as u16;
                 let delta_e = f32::from_bits((key >> 16) as u32).sqrt();
-                let confidence = if self.lab.is_some() && params.max_delta_e > 0.0 {
-                    (1.0 - delta_e / params.max_delta_e).clamp(0.0, 1.0)
+                let threshold =
+                    self.classes[usize::from(self.class_index[usize::from(class)])].max_delta_e;
+                let confidence = if self.lab.is_some() && threshold > 0.0 {
+                    (1.0 - delta_e / threshold).clamp(0.0, 1.0)
                 } else {
                     1.0
                 };
@@ -306,6 +323,7 @@ impl State {
         } else {
             [0.0; 3]
         };
+        let max_delta_e2 = class.max_delta_e * class.max_delta_e;
         let single_class = group_class == Some(class.id);
         for k in 0..candidates.cells.len() {
             let (lo, hi, range) = &candidates.cells[k];
@@ -316,7 +334,7 @@ impl State {
                 continue;
             }
             let range = range.clone();
-            let passed = candidates.scan(range, criteria, p, n, mean);
+            let passed = candidates.scan(range, criteria, p, n, mean, max_delta_e2);
             for i in 0..passed {
                 let j = candidates.passed(i);
                 let c = candidates.slots[j] as usize;
