@@ -199,10 +199,10 @@ fn main() -> anyhow::Result<()> {
         .map(|c| c.iter().map(|&c| srgb_to_lab(c)).collect())
         .unwrap_or_default();
     let mut mean_lab: BTreeMap<u16, ([f64; 3], usize)> = BTreeMap::new();
-    for i in 0..n {
-        let e = mean_lab.entry(cloud.labels.class[i]).or_default();
-        for a in 0..3 {
-            e.0[a] += f64::from(lab[i][a]);
+    for (&class, colour) in cloud.labels.class.iter().zip(&lab) {
+        let e = mean_lab.entry(class).or_default();
+        for (sum, x) in e.0.iter_mut().zip(colour) {
+            *sum += f64::from(*x);
         }
         e.1 += 1;
     }
