@@ -2,11 +2,13 @@
 //!
 //! Layers point one way (see `STYLE.md`):
 //! `model` (plain data and camera math) ← `io` (file formats) and `algo` (CPU algorithms)
-//! ← `demo` (the synthetic scene with ground truth) ← `cli` (the command line).
+//! ← `demo` (the synthetic scene with ground truth) and `export` (project exports) ← `cli`
+//! (the command line).
 
 pub mod algo;
 pub mod cli;
 pub mod demo;
+pub mod export;
 #[cfg(feature = "sam")]
 pub mod inference;
 pub mod io;

@@ -4,6 +4,7 @@
 pub mod bench;
 pub mod damage;
 pub mod demo;
+pub mod export;
 pub mod info;
 pub mod propagate;
 pub mod scene_args;
@@ -40,7 +41,7 @@ pub enum Command {
     /// Render a scene view to a PNG (headless).
     Render(PendingArgs),
     /// Export a project's labels.
-    Export(PendingArgs),
+    Export(export::ExportArgs),
     /// Compare a prediction with ground truth.
     Evaluate(PendingArgs),
     /// Measure the hot paths on the benchmark scene.
@@ -82,6 +83,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Damage(args)) => damage::run(&args),
         Some(Command::Propagate(args)) => propagate::run(&args),
         Some(Command::Segment(args)) => segment::run(&args),
+        Some(Command::Export(args)) => export::run(&args),
         Some(other) => anyhow::bail!("`ashlar {}` is not implemented yet", other.name()),
         None => anyhow::bail!(
             "the desktop app is not implemented yet; try `ashlar info SCENE` or `ashlar --help`"

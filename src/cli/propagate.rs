@@ -13,9 +13,10 @@ use crate::algo::growing::NormalReference;
 use crate::algo::outliers::OutlierParams;
 use crate::algo::propagate::{MaskedImage, PropagateParams, PropagateReport, propagate};
 use crate::algo::summary::{PropagationSummary, write_summary_csv};
+use crate::export::write_split_classes;
 use crate::io::masks::{ImageMasks, read_mask_dir};
 use crate::io::scene::read_label_set;
-use crate::model::{LabelSet, PointCloud, Scene};
+use crate::model::Scene;
 
 /// Arguments of `ashlar propagate`.
 #[derive(Debug, clap::Args)]
@@ -117,7 +118,8 @@ pub fn run(args: &PropagateArgs) -> anyhow::Result<()> {
     let clock = Instant::now();
     crate::io::write_point_cloud(&args.out, &cloud, &labels)?;
     if let Some(dir) = &args.split_classes {
-        write_split_classes(dir, &cloud, &labels, &args.out)?;
+        let extension = crate::io::extension(&args.out);
+        write_split_classes(dir, &cloud, &labels, &extension)?;
     }
     if let Some(path) = &args.summary {
         write_summary_csv(path, &report.summary)?;
@@ -186,40 +188,6 @@ fn params(args: &PropagateArgs, gsd_m: f32) -> PropagateParams {
         growing.normal_reference = NormalReference::Global;
     }
     params
-}
-
-/// One cloud per labelled class, named after the class, in the output's format.
-fn write_split_classes(
-    dir: &std::path::Path,
-    cloud: &PointCloud,
-    labels: &LabelSet,
-    out: &std::path::Path,
-) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("{}: cannot create the folder", dir.display()))?;
-    let extension = crate::io::extension(out);
-    for class in labels.classes.iter().filter(|c| c.id != 0) {
-        let members: Vec<usize> = (0..cloud.len())
-            .filter(|&i| cloud.labels.class[i] == class.id)
-            .collect();
-        if members.is_empty() {
-            continue;
-        }
-        let name: String = class
-            .name
-            .chars()
-            .map(|c| {
-                if c.is_ascii_alphanumeric() {
-                    c.to_ascii_lowercase()
-                } else {
-                    '_'
-                }
-            })
-            .collect();
-        let path = dir.join(format!("{:02}_{name}.{extension}", class.id));
-        crate::io::write_point_cloud(&path, &cloud.select(&members), labels)?;
-    }
-    Ok(())
 }
 
 /// Seed 002 Table 2 for the terminal.

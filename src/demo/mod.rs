@@ -22,6 +22,7 @@
 //! item (point, pixel, merlon, view), so the output bytes depend only on the parameters.
 
 pub mod arch;
+pub mod cache;
 pub mod cameras;
 pub mod export;
 pub mod ground_truth;

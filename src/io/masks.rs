@@ -83,7 +83,13 @@ pub fn read_mask_dir(
     Ok(found.into_values().collect())
 }
 
-fn check_classes(path: &Path, mask: &LabelImage, labels: &LabelSet) -> Result<(), FormatError> {
+/// Checks that every pixel's class id is defined by `labels` (0 always is); the error
+/// names the first offending pixel.
+pub(crate) fn check_classes(
+    path: &Path,
+    mask: &LabelImage,
+    labels: &LabelSet,
+) -> Result<(), FormatError> {
     let mut known = [false; 1 << 16];
     for class in &labels.classes {
         known[usize::from(class.id)] = true;

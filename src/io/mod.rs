@@ -15,11 +15,12 @@ pub mod masks;
 pub mod metashape;
 pub mod obj;
 pub mod ply;
+pub mod project;
 pub mod scene;
 
 use std::path::Path;
 
-pub use atomic::write_atomically;
+pub use atomic::{write_atomically, write_dir_atomically};
 pub use cameras::{CalibratedImage, CameraSet, read_cameras};
 pub use cameras_json::{read_cameras_json, write_cameras_json};
 pub use colmap::{read_colmap, write_colmap_text};

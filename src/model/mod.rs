@@ -1,4 +1,4 @@
-//! Plain scene data: cameras, images, point clouds, meshes, labels. No GPU, no UI, no I/O
+//! Plain scene data: cameras, images, point clouds, meshes, labels, projects. No GPU, no UI, no I/O
 //! beyond lazily decoding an image file.
 
 pub mod camera;
@@ -8,6 +8,7 @@ pub mod label_image;
 pub mod labels;
 pub mod mask;
 pub mod mesh;
+pub mod project;
 pub mod scene;
 
 pub use camera::{Camera, CameraModel, MetashapeIntrinsics, OpencvIntrinsics, Pose};
@@ -17,4 +18,5 @@ pub use label_image::LabelImage;
 pub use labels::{Instance, LabelClass, LabelSet, LabelSource};
 pub use mask::Mask;
 pub use mesh::Mesh;
+pub use project::{GrowthSettings, ImageAnnotation, InstanceImage, Project, SceneSource};
 pub use scene::{Scene, SceneImage};

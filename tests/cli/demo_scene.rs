@@ -17,8 +17,9 @@ const ANOMALIES: [u16; 4] = [
     class_id::HEALING,
 ];
 
-/// One demo scene per test run (generating it is the slow part), removed at exit by the OS.
-fn demo_scene() -> &'static Path {
+/// One demo scene per test run (generating it is the slow part), removed at exit by the OS;
+/// shared with the other workflow tests (e.g. `export`).
+pub fn demo_scene() -> &'static Path {
     static SCENE: OnceLock<PathBuf> = OnceLock::new();
     SCENE.get_or_init(|| {
         let out = std::env::temp_dir().join(format!("ashlar-cli-demo-{}", std::process::id()));

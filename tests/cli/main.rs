@@ -4,6 +4,7 @@
 
 mod bad_input;
 mod demo_scene;
+mod export;
 mod info;
 mod laspy;
 mod support;

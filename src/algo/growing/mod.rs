@@ -26,6 +26,7 @@
 //! A grown point's confidence is `1 − ΔE / max_delta_e` (1 without colours).
 
 mod candidates;
+mod settings;
 mod wave;
 
 use std::ops::ControlFlow;
