@@ -236,7 +236,7 @@ impl Autosave {
                 recoverable(&slot, key)
             })
             .collect();
-        found.sort_by(|a, b| b.saved_at.cmp(&a.saved_at));
+        found.sort_by_key(|a| std::cmp::Reverse(a.saved_at));
         found
     }
 
