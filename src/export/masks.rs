@@ -6,6 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::io::mask_png::write_label_png;
+use crate::io::project::check_images;
 use crate::io::{FormatError, extension, write_dir_atomically};
 use crate::model::{Project, Scene};
 
@@ -24,7 +25,7 @@ pub fn write_masks(
         ));
     }
     if let Some(scene) = scene {
-        check_against_scene(dir, project, scene)?;
+        check_images(project, scene)?;
     }
     let mut written = Vec::new();
     write_dir_atomically(dir, |temp| {
@@ -70,30 +71,6 @@ pub fn write_masks(
         Ok(())
     })?;
     Ok(written)
-}
-
-/// Every annotated stem names an image of the scene and has its size.
-fn check_against_scene(dir: &Path, project: &Project, scene: &Scene) -> Result<(), FormatError> {
-    for (stem, annotation) in &project.image_annotations {
-        let target = dir.join(format!("{stem}.png"));
-        let Some(image) = scene.images.iter().find(|i| i.stem() == stem) else {
-            return Err(FormatError::file(
-                &target,
-                format!("the scene has no image with stem \"{stem}\""),
-            ));
-        };
-        let size = (annotation.classes.width, annotation.classes.height);
-        if size != (image.camera.width, image.camera.height) {
-            return Err(FormatError::file(
-                &target,
-                format!(
-                    "mask is {}×{} but image {} is {}×{}",
-                    size.0, size.1, image.name, image.camera.width, image.camera.height
-                ),
-            ));
-        }
-    }
-    Ok(())
 }
 
 /// Whether `dir` holds only PNG files and an `instances/` folder of PNG files.

@@ -16,6 +16,7 @@ pub use coco::{CocoDocument, coco_document, write_coco};
 pub use masks::write_masks;
 pub use split::write_split_classes;
 
+use crate::io::project::check_images;
 use crate::io::{FormatError, extension, write_point_cloud};
 use crate::model::{PointCloud, Project, Scene};
 
@@ -109,6 +110,9 @@ pub fn export_project(
         ExportFormat::Coco => {
             if extension(out) != "json" {
                 return Err(wrong("coco", "a .json file"));
+            }
+            if let Some(scene) = scene {
+                check_images(project, scene)?;
             }
             write_coco(out, project, scene)?;
             Ok(vec![out.to_owned()])

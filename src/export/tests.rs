@@ -96,10 +96,7 @@ fn exported_masks_read_back_equal() {
         .image_annotations
         .insert("c".into(), ImageAnnotation::empty(5, 4));
     let err = export_project(&stray, Some(&scene), ExportFormat::Masks, &out).unwrap_err();
-    assert!(
-        err.to_string().contains("no image with stem \"c\""),
-        "{err}"
-    );
+    assert!(err.to_string().contains("masks for \"c\""), "{err}");
     assert_eq!(std::fs::read_dir(&out).unwrap().count(), 3);
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -13,7 +13,8 @@
 //! ([`crate::io::write_dir_atomically`]), so a crash or a full disk never leaves a
 //! half-written project: either the old save or the new one is there. Loading checks
 //! every file against the manifest and names the file and byte offset of a problem.
-//! Autosave and crash recovery are in [`autosave`].
+//! Autosave and crash recovery are in [`autosave`]; [`check_against_scene`] tells whether
+//! a loaded project still fits its scene.
 
 pub mod autosave;
 mod checksum;
@@ -22,10 +23,12 @@ pub mod labels_bin;
 mod load;
 pub mod manifest;
 mod save;
+mod scene_check;
 
 pub use autosave::{Autosave, AutosaveKey, RecoverableAutosave, SessionLock};
 pub use load::load_project;
 pub use save::save_project;
+pub use scene_check::{check_against_scene, check_images, check_points};
 
 /// The conventional extension of a project folder.
 pub const PROJECT_EXTENSION: &str = "ashlar";
