@@ -34,6 +34,7 @@
 //! A grown point's confidence is `1 − ΔE / threshold` (1 without colours).
 
 mod candidates;
+mod settings;
 mod wave;
 
 use std::ops::ControlFlow;
