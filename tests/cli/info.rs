@@ -128,7 +128,7 @@ fn overrides_replace_detected_parts() {
 
 #[test]
 fn unimplemented_subcommands_fail_honestly() {
-    let out = ashlar(&["export", "x"]);
+    let out = ashlar(&["evaluate", "x"]);
     assert!(!out.status.success());
     assert!(
         stderr(&out).contains("not implemented yet"),
