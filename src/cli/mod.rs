@@ -6,6 +6,7 @@ pub mod damage;
 pub mod demo;
 pub mod info;
 pub mod propagate;
+pub mod render;
 pub mod scene_args;
 pub mod segment;
 
@@ -38,7 +39,7 @@ pub enum Command {
     /// Objects, volumes and damage grades from instance labels.
     Damage(damage::DamageArgs),
     /// Render a scene view to a PNG (headless).
-    Render(PendingArgs),
+    Render(render::RenderArgs),
     /// Export a project's labels.
     Export(PendingArgs),
     /// Compare a prediction with ground truth.
@@ -82,6 +83,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Damage(args)) => damage::run(&args),
         Some(Command::Propagate(args)) => propagate::run(&args),
         Some(Command::Segment(args)) => segment::run(&args),
+        Some(Command::Render(args)) => render::run(&args),
         Some(other) => anyhow::bail!("`ashlar {}` is not implemented yet", other.name()),
         None => anyhow::bail!(
             "the desktop app is not implemented yet; try `ashlar info SCENE` or `ashlar --help`"

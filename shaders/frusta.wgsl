@@ -1,0 +1,72 @@
+// The base of each camera frustum as a quad textured with the photo's thumbnail
+// (one layer of a texture array per camera). Clicking it picks the camera.
+
+struct Frame {
+    clip_from_world: mat4x4<f32>,
+    view_from_world: mat4x4<f32>,
+    viewport_px: vec2<f32>,
+    point_size: f32,
+    point_size_is_world: u32,
+    color_mode: u32,
+    round_points: u32,
+    highlight_point: u32,
+    selected_camera: u32,
+    proj_scale_y: f32,
+    mesh_lit: u32,
+    pad0: u32,
+    pad1: u32,
+}
+
+struct Quad {
+    corners: array<vec4<f32>, 4>,
+    layer: u32,
+    id: u32,
+    pad0: u32,
+    pad1: u32,
+}
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var<storage, read> quads: array<Quad>;
+@group(0) @binding(2) var thumbnails: texture_2d_array<f32>;
+@group(0) @binding(3) var thumbnail_sampler: sampler;
+
+struct VertexOut {
+    @builtin(position) position: vec4<f32>,
+    @location(0) uv: vec2<f32>,
+    @location(1) @interpolate(flat) layer: u32,
+    @location(2) @interpolate(flat) id: u32,
+}
+
+@vertex
+fn vs_main(@builtin(vertex_index) vertex: u32, @builtin(instance_index) index: u32) -> VertexOut {
+    // Corner order: top-left, top-right, bottom-right, bottom-left (image orientation).
+    var which = array<u32, 6>(0u, 1u, 2u, 0u, 2u, 3u);
+    var uvs = array<vec2<f32>, 4>(
+        vec2<f32>(0.0, 0.0), vec2<f32>(1.0, 0.0), vec2<f32>(1.0, 1.0), vec2<f32>(0.0, 1.0),
+    );
+    let k = which[vertex];
+    var out: VertexOut;
+    out.position = frame.clip_from_world * vec4<f32>(quads[index].corners[k].xyz, 1.0);
+    out.uv = uvs[k];
+    out.layer = quads[index].layer;
+    out.id = quads[index].id;
+    return out;
+}
+
+struct FragmentOut {
+    @location(0) color: vec4<f32>,
+    @location(1) id: u32,
+}
+
+@fragment
+fn fs_main(in: VertexOut) -> FragmentOut {
+    var out: FragmentOut;
+    let layers = textureNumLayers(thumbnails);
+    if in.layer < layers {
+        out.color = vec4<f32>(textureSampleLevel(thumbnails, thumbnail_sampler, in.uv, in.layer, 0.0).rgb, 1.0);
+    } else {
+        out.color = vec4<f32>(0.35, 0.38, 0.45, 1.0);
+    }
+    out.id = in.id;
+    return out;
+}
