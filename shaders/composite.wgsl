@@ -2,7 +2,7 @@
 // optionally with eye-dome lighting (Boucheny 2009, as in Potree and CloudCompare): each
 // pixel is darkened by how much nearer its 8 neighbours at radius 1.4 px are, measured in
 // log2 of linear depth, `shade = exp(−300 · strength · Σ max(0, log2 d − log2 d_n) / 8)`;
-// neighbours on the background count as far behind, outlining silhouettes.
+// neighbours on the background add a small constant, outlining silhouettes.
 
 struct Composite {
     near: f32,
@@ -66,7 +66,9 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
                 let offset = vec2<i32>(round(1.4 * vec2<f32>(cos(angle), sin(angle))));
                 let dn = linear_depth(texel + offset, size);
                 if dn < 0.0 {
-                    sum += 0.05;
+                    // A background neighbour: a faint outline, not black (sparse clouds
+                    // have gaps between splats everywhere).
+                    sum += 0.002;
                 } else {
                     sum += max(0.0, here - log2(dn));
                 }

@@ -1,4 +1,5 @@
-// Point splats: one screen-aligned quad per point (6 vertices of an instance), sized in
+// Point splats: one screen-aligned quad per point (vertices 6k..6k+5 of one flat draw, which
+// software rasterizers batch far better than 6-vertex instances), sized in
 // pixels or metres, round or square, depth-tested at the point's own depth. Positions,
 // appearance and labels are read from storage buffers ("vertex pulling"), so the buffers
 // are uploaded once and label ranges can be rewritten in place.
@@ -110,7 +111,9 @@ fn point_color(index: u32) -> vec3<f32> {
 }
 
 @vertex
-fn vs_main(@builtin(vertex_index) vertex: u32, @builtin(instance_index) slot: u32) -> VertexOut {
+fn vs_main(@builtin(vertex_index) vertex_index: u32) -> VertexOut {
+    let slot = vertex_index / 6u;
+    let vertex = vertex_index % 6u;
     var corners = array<vec2<f32>, 6>(
         vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, -1.0), vec2<f32>(-1.0, 1.0),
         vec2<f32>(-1.0, 1.0), vec2<f32>(1.0, -1.0), vec2<f32>(1.0, 1.0),

@@ -46,7 +46,8 @@ mod tests {
         }
         // A uniform sample of k indices from 0..n has mean (n − 1)/2 with standard error
         // n/√(12k); the first 1 % must be within 4 standard errors, and every tenth of the
-        // index range must get 10 % ± 1.5 % of the prefix.
+        // index range must get k/10 of the prefix within 4 binomial standard deviations
+        // √(k · 0.1 · 0.9).
         let k = n / 100;
         let prefix = &order[..k];
         let mean = prefix.iter().map(|&i| f64::from(i)).sum::<f64>() / k as f64;
@@ -59,7 +60,8 @@ mod tests {
                 .iter()
                 .filter(|&&i| (lo..hi).contains(&(i as usize)))
                 .count();
-            assert!((inside as f64 / k as f64 - 0.1).abs() < 0.015, "{decile}: {inside}");
+            let sd = (k as f64 * 0.1 * 0.9).sqrt();
+            assert!((inside as f64 - 0.1 * k as f64).abs() < 4.0 * sd, "{decile}: {inside}");
         }
         assert_eq!(order, draw_order(n), "deterministic");
     }

@@ -3,8 +3,9 @@
 //! How it works: the cloud is uploaded once into storage buffers — positions as `f32`
 //! triples relative to the scene origin (12 B/point), appearance as (RGBA8 colour, snorm8
 //! normal) (8 B), labels as (class | source << 16 | confidence << 24, instance) (8 B) and the
-//! LOD draw order (4 B) — and each frame draws `min(points, budget)` instances of a
-//! 6-vertex quad; the vertex shader fetches point `order[instance]`. Label edits rewrite
+//! LOD draw order (4 B) — and each frame draws `6 · min(points, budget)` vertices in one
+//! flat draw (a quad per point; one draw batches much better on lavapipe than 6-vertex
+//! instances); the vertex shader fetches point `order[vertex / 6]`. Label edits rewrite
 //! only their range of the label buffer.
 
 use std::ops::Range;
@@ -179,13 +180,14 @@ impl PointsRenderer {
         let Some(up) = &self.uploaded else {
             return;
         };
-        let n = up.count.min(budget) as u32;
+        // 6 vertices per point must fit the u32 vertex index.
+        let n = up.count.min(budget).min(u32::MAX as usize / 6) as u32;
         if n == 0 {
             return;
         }
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &up.bind_group, &[]);
-        pass.draw(0..6, 0..n);
+        pass.draw(0..6 * n, 0..1);
     }
 }
 

@@ -65,26 +65,40 @@ impl<'a> SceneRenderData<'a> {
         }
     }
 
-    /// Bounds of the cloud (else the mesh) relative to `origin`, `None` when empty.
+    /// Where the scene is, relative to `origin`: per axis the 2nd to 98th percentile of
+    /// the cloud's points (else the mesh's vertices), so far-flung ground and outliers do
+    /// not shrink the framed view. `None` when there is no geometry.
     pub fn bounds(&self) -> Option<(glam::Vec3, glam::Vec3)> {
-        let (lo, hi) = match (self.cloud, self.mesh) {
-            (Some(c), _) if !c.is_empty() => c.bounds_world()?,
-            (_, Some(m)) if !m.positions.is_empty() => {
-                let mut lo = m.world_position(0);
-                let mut hi = lo;
-                for i in 1..m.positions.len() {
-                    let p = m.world_position(i);
-                    lo = lo.inf(&p);
-                    hi = hi.sup(&p);
-                }
-                (lo, hi)
-            }
+        let (positions, local_origin) = match (self.cloud, self.mesh) {
+            (Some(c), _) if !c.is_empty() => (&c.positions, c.origin),
+            (_, Some(m)) if !m.positions.is_empty() => (&m.positions, m.origin),
             _ => return None,
         };
-        let rel = |p: nalgebra::Vector3<f64>| (DVec3::new(p.x, p.y, p.z) - self.origin).as_vec3();
-        Some((rel(lo), rel(hi)))
+        let shift = (DVec3::new(local_origin.x, local_origin.y, local_origin.z) - self.origin).as_vec3();
+        let stride = positions.len().div_ceil(BOUNDS_SAMPLE).max(1);
+        let mut lo = glam::Vec3::ZERO;
+        let mut hi = glam::Vec3::ZERO;
+        for axis in 0..3 {
+            let mut values: Vec<f32> = positions
+                .iter()
+                .step_by(stride)
+                .map(|p| p[axis])
+                .filter(|v| v.is_finite())
+                .collect();
+            if values.is_empty() {
+                return None;
+            }
+            values.sort_unstable_by(f32::total_cmp);
+            let at = |q: f64| values[((values.len() - 1) as f64 * q).round() as usize];
+            lo[axis] = at(0.02) + shift[axis];
+            hi[axis] = at(0.98) + shift[axis];
+        }
+        Some((lo, hi))
     }
 }
+
+/// Points sampled (evenly strided) for [`SceneRenderData::bounds`].
+const BOUNDS_SAMPLE: usize = 100_000;
 
 /// A photo shrunk to at most [`THUMBNAIL_SIDE`] pixels on its longer side.
 pub fn thumbnail(photo: &image::RgbImage) -> RgbaImage {

@@ -84,7 +84,8 @@ impl ViewCamera {
             up: Vec3::Z,
             fov_y_rad,
             near: (distance - radius).max(distance * 1e-3),
-            far: distance + 2.0 * radius,
+            // Far enough for the surroundings beyond the box (ground, outliers).
+            far: distance + 10.0 * radius,
             window: None,
         }
     }
@@ -294,7 +295,9 @@ impl Default for ViewOptions {
             highlight_point: None,
             selected_image: None,
             markers: Vec::new(),
-            point_budget: 20_000_000,
+            // Interactive on lavapipe at a few frames per second (BENCHMARKS.md); a real GPU
+            // draws every point of the 8 M benchmark scene well within a frame.
+            point_budget: 2_000_000,
             background: [38, 40, 46],
         }
     }

@@ -5,7 +5,6 @@ use ashlar::render::{
     ColorMode, ImageLayerData, MeshShading, PointSize, ProjectedPoint, Renderer,
     SceneRenderData, ViewCamera, ViewOptions, render_image_view, render_to_image,
 };
-use glam::Vec3;
 
 use super::support::{assert_snapshot, demo, gpu};
 
@@ -22,11 +21,9 @@ fn render(options: &ViewOptions, close_up: bool) -> image::RgbaImage {
     let (lo, hi) = data.bounds().unwrap();
     let mut camera = ViewCamera::framing(lo, hi);
     if close_up {
-        // Looking along the wall from one end, a third of the way up.
-        let centre = 0.5 * (lo + hi);
-        camera.target = centre;
-        camera.eye = centre + Vec3::new(-0.35 * (hi.x - lo.x), -0.5 * (hi.y - lo.y), 0.25 * (hi.z - lo.z) + 3.0);
-        camera.up = Vec3::Z;
+        // Twice as near, turned a little.
+        camera.orbit(0.5, 0.0);
+        camera.zoom(0.5);
     }
     render_to_image(ctx, &mut renderer, &camera, options, SIZE).unwrap()
 }
@@ -80,7 +77,7 @@ fn eye_dome_lighting_on_the_points() {
         edl: true,
         show_mesh: false,
         show_frusta: false,
-        point_size: PointSize::Pixels(2.0),
+        point_size: PointSize::Pixels(4.0),
         ..ViewOptions::default()
     };
     assert_snapshot("edl_points", &render(&options, true));

@@ -73,8 +73,8 @@ pub fn assert_snapshot(name: &str, image: &RgbaImage) {
     let Some((why, diff)) = failure else {
         return;
     };
+    std::fs::create_dir_all(&dir).unwrap();
     if update {
-        std::fs::create_dir_all(&dir).unwrap();
         image.save(&path).unwrap();
         eprintln!("updated snapshot {}: {why}", path.display());
         return;

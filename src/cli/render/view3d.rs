@@ -133,8 +133,8 @@ fn view_camera(data: &SceneRenderData, camera: Option<[f64; 9]>, origin: DVec3) 
         view.eye = eye;
         view.target = target;
         view.up = up;
-        view.near = (distance - radius).max(0.01 * radius.max(0.1)).max(1e-3);
-        view.far = distance + 2.0 * radius;
+        view.near = (1e-3 * distance).max(0.01);
+        view.far = distance + 10.0 * radius;
     }
     Ok(view)
 }
