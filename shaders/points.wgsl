@@ -145,6 +145,20 @@ fn vs_main(@builtin(vertex_index) vertex_index: u32) -> VertexOut {
     return out;
 }
 
+// One vertex per point for 1-pixel points (point-list topology): a sixth of the vertex work,
+// which is what software rasterizers spend their time on.
+@vertex
+fn vs_pixel(@builtin(vertex_index) slot: u32) -> VertexOut {
+    let index = order[slot];
+    let p = vec3<f32>(positions[3u * index], positions[3u * index + 1u], positions[3u * index + 2u]);
+    var out: VertexOut;
+    out.position = frame.clip_from_world * vec4<f32>(p, 1.0);
+    out.corner = vec2<f32>(0.0, 0.0);
+    out.id = ID_POINT | index;
+    out.color = vec4<f32>(point_color(index), 1.0);
+    return out;
+}
+
 struct FragmentOut {
     @location(0) color: vec4<f32>,
     @location(1) id: u32,

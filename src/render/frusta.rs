@@ -65,9 +65,9 @@ pub fn frustum_geometry(
             }
             continue;
         };
-        for k in 0..4 {
-            segments.push(edge(center, corners[k]));
-            segments.push(edge(corners[k], corners[(k + 1) % 4]));
+        for (k, &corner) in corners.iter().enumerate() {
+            segments.push(edge(center, corner));
+            segments.push(edge(corner, corners[(k + 1) % 4]));
         }
         let this_layer = if cam.thumbnail.is_some() && layer < max_layers {
             layer += 1;
@@ -98,13 +98,17 @@ fn base_corners(camera: &Camera, origin: DVec3, depth_m: f64) -> Option<[Vec3; 4
     }
     let (w, h) = (f64::from(camera.width), f64::from(camera.height));
     let mut out = [Vec3::ZERO; 4];
-    for (k, pixel) in [[0.0, 0.0], [w, 0.0], [w, h], [0.0, h]].into_iter().enumerate() {
+    for (k, pixel) in [[0.0, 0.0], [w, 0.0], [w, h], [0.0, h]]
+        .into_iter()
+        .enumerate()
+    {
         let dir = camera.unproject(pixel).ok()?;
         if dir.z <= 1e-6 {
             return None;
         }
         let in_camera = dir * (depth_m / dir.z);
-        let world = camera.center_in_world() + camera.camera_from_world.direction_to_world(&in_camera);
+        let world =
+            camera.center_in_world() + camera.camera_from_world.direction_to_world(&in_camera);
         out[k] = to_local(world, origin);
     }
     Some(out)
@@ -133,12 +137,7 @@ impl FrustaRenderer {
             ],
         );
         let module = shader(device, "frusta", include_str!("../../shaders/frusta.wgsl"));
-        let pass = Pass3d {
-            depth: true,
-            blend: false,
-            writes_id: true,
-        };
-        let pipeline = pipeline_3d(device, "frusta", &module, &layout, &pass);
+        let pipeline = pipeline_3d(device, "frusta", &module, &layout, &Pass3d::OPAQUE);
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("thumbnails"),
             mag_filter: wgpu::FilterMode::Linear,

@@ -139,9 +139,17 @@ pub fn pack_rgba(c: [u8; 4]) -> u32 {
     u32::from_le_bytes(c)
 }
 
+/// A WGSL struct name and the size of its Rust mirror.
+#[cfg(test)]
+type StructSize = (&'static str, usize);
+
+/// A shader file: name, source and the GPU structs it declares.
+#[cfg(test)]
+type ShaderEntry = (&'static str, &'static str, &'static [StructSize]);
+
 /// Every shader with the GPU structs it declares and their Rust sizes (for the naga test).
 #[cfg(test)]
-pub const SHADERS: &[(&str, &str, &[(&str, usize)])] = &[
+pub const SHADERS: &[ShaderEntry] = &[
     (
         "points.wgsl",
         include_str!("../../shaders/points.wgsl"),
@@ -208,7 +216,10 @@ mod tests {
         on_disk.sort();
         let mut registered: Vec<String> = SHADERS.iter().map(|s| s.0.to_owned()).collect();
         registered.sort();
-        assert_eq!(on_disk, registered, "every shader must be listed in SHADERS");
+        assert_eq!(
+            on_disk, registered,
+            "every shader must be listed in SHADERS"
+        );
         for (name, source, structs) in SHADERS {
             let disk = std::fs::read_to_string(dir.join(name)).unwrap();
             assert_eq!(&disk, source);

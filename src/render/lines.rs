@@ -18,12 +18,7 @@ impl LinesRenderer {
     pub fn new(device: &wgpu::Device) -> Self {
         let layout = layout(device, "lines", &[uniform_entry(0), storage_entry(1)]);
         let module = shader(device, "lines", include_str!("../../shaders/lines.wgsl"));
-        let pass = Pass3d {
-            depth: true,
-            blend: false,
-            writes_id: true,
-        };
-        let pipeline = pipeline_3d(device, "lines", &module, &layout, &pass);
+        let pipeline = pipeline_3d(device, "lines", &module, &layout, &Pass3d::OPAQUE);
         Self {
             layout,
             pipeline,

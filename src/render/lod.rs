@@ -61,7 +61,10 @@ mod tests {
                 .filter(|&&i| (lo..hi).contains(&(i as usize)))
                 .count();
             let sd = (k as f64 * 0.1 * 0.9).sqrt();
-            assert!((inside as f64 - 0.1 * k as f64).abs() < 4.0 * sd, "{decile}: {inside}");
+            assert!(
+                (inside as f64 - 0.1 * k as f64).abs() < 4.0 * sd,
+                "{decile}: {inside}"
+            );
         }
         assert_eq!(order, draw_order(n), "deterministic");
     }

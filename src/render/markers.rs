@@ -20,11 +20,16 @@ impl MarkersRenderer {
     /// Builds the pipeline (alpha-blended, no depth test, does not write ids).
     pub fn new(device: &wgpu::Device) -> Self {
         let layout = layout(device, "markers", &[uniform_entry(0), storage_entry(1)]);
-        let module = shader(device, "markers", include_str!("../../shaders/markers.wgsl"));
+        let module = shader(
+            device,
+            "markers",
+            include_str!("../../shaders/markers.wgsl"),
+        );
         let pass = Pass3d {
             depth: false,
             blend: true,
             writes_id: false,
+            ..Pass3d::OPAQUE
         };
         let pipeline = pipeline_3d(device, "markers", &module, &layout, &pass);
         Self {
@@ -57,7 +62,10 @@ impl MarkersRenderer {
                 pad: [0; 2],
             })
             .collect();
-        let fits = self.buffer.as_ref().is_some_and(|(_, cap, _)| *cap >= gpu.len());
+        let fits = self
+            .buffer
+            .as_ref()
+            .is_some_and(|(_, cap, _)| *cap >= gpu.len());
         if !fits {
             let capacity = gpu.len().next_power_of_two().max(16);
             let buffer = device.create_buffer(&wgpu::BufferDescriptor {

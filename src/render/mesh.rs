@@ -37,12 +37,7 @@ impl MeshRenderer {
             ],
         );
         let module = shader(device, "mesh", include_str!("../../shaders/mesh.wgsl"));
-        let pass = Pass3d {
-            depth: true,
-            blend: false,
-            writes_id: true,
-        };
-        let pipeline = pipeline_3d(device, "mesh", &module, &layout, &pass);
+        let pipeline = pipeline_3d(device, "mesh", &module, &layout, &Pass3d::OPAQUE);
         Self {
             layout,
             pipeline,
@@ -91,7 +86,12 @@ impl MeshRenderer {
                     .collect()
             },
         );
-        let colors = buffer_init(device, "mesh colours", bytemuck::cast_slice(&colors), storage);
+        let colors = buffer_init(
+            device,
+            "mesh colours",
+            bytemuck::cast_slice(&colors),
+            storage,
+        );
         let labels: Vec<[u32; 2]> = (0..mesh.triangles.len())
             .map(|t| {
                 [

@@ -61,8 +61,7 @@ pub use pick::Picked;
 pub use renderer::Renderer;
 pub use scene_data::{SceneCamera, SceneRenderData};
 pub use view::{
-    ColorMode, ImageWindow, Marker, MarkerShape, MeshShading, PointSize, ViewCamera,
-    ViewOptions,
+    ColorMode, ImageWindow, Marker, MarkerShape, MeshShading, PointSize, ViewCamera, ViewOptions,
 };
 
 /// Why the GPU could not render.

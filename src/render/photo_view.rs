@@ -13,7 +13,9 @@
 
 use image::RgbaImage;
 
-use super::{GpuContext, ImageWindow, RenderError, Renderer, ViewCamera, ViewOptions, render_to_image};
+use super::{
+    GpuContext, ImageWindow, RenderError, Renderer, ViewCamera, ViewOptions, render_to_image,
+};
 use crate::model::{Camera, CameraModel};
 
 /// Which pinhole pixel each photo pixel samples.
@@ -51,11 +53,9 @@ impl PhotoLookup {
             .collect();
         let mut lo = [f64::INFINITY; 2];
         let mut hi = [f64::NEG_INFINITY; 2];
-        for p in normalized.iter().flatten() {
-            for k in 0..2 {
-                lo[k] = lo[k].min(p[k]);
-                hi[k] = hi[k].max(p[k]);
-            }
+        for &[x, y] in normalized.iter().flatten() {
+            lo = [lo[0].min(x), lo[1].min(y)];
+            hi = [hi[0].max(x), hi[1].max(y)];
         }
         if !(lo[0] < hi[0] && lo[1] < hi[1]) {
             return Err(RenderError::Unsupported(
@@ -99,7 +99,9 @@ impl PhotoLookup {
         let mut out = RgbaImage::new(self.photo_size[0], self.photo_size[1]);
         for (px, &src) in out.pixels_mut().zip(&self.map) {
             let at = src as usize * 4;
-            px.0 = raw.get(at..at + 4).map_or(background, |s| [s[0], s[1], s[2], s[3]]);
+            px.0 = raw
+                .get(at..at + 4)
+                .map_or(background, |s| [s[0], s[1], s[2], s[3]]);
         }
         out
     }

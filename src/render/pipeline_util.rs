@@ -122,10 +122,25 @@ pub struct Pass3d {
     pub blend: bool,
     /// Whether it writes the id buffer.
     pub writes_id: bool,
+    /// Vertex entry point.
+    pub vertex_entry: &'static str,
+    /// Primitive topology.
+    pub topology: wgpu::PrimitiveTopology,
+}
+
+impl Pass3d {
+    /// Triangles from `vs_main`, depth-tested, writing colour and ids.
+    pub const OPAQUE: Self = Self {
+        depth: true,
+        blend: false,
+        writes_id: true,
+        vertex_entry: "vs_main",
+        topology: wgpu::PrimitiveTopology::TriangleList,
+    };
 }
 
 /// A pipeline drawing into the offscreen colour + id + depth targets, with vertex pulling
-/// (no vertex buffers) and entry points `vs_main` / `fs_main`.
+/// (no vertex buffers) and fragment entry point `fs_main`.
 pub fn pipeline_3d(
     device: &wgpu::Device,
     label: &str,
@@ -157,11 +172,14 @@ pub fn pipeline_3d(
         layout: Some(&layout),
         vertex: wgpu::VertexState {
             module,
-            entry_point: Some("vs_main"),
+            entry_point: Some(pass.vertex_entry),
             compilation_options: Default::default(),
             buffers: &[],
         },
-        primitive: wgpu::PrimitiveState::default(),
+        primitive: wgpu::PrimitiveState {
+            topology: pass.topology,
+            ..Default::default()
+        },
         depth_stencil: Some(wgpu::DepthStencilState {
             format: DEPTH_FORMAT,
             depth_write_enabled: Some(pass.depth),

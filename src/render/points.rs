@@ -32,6 +32,8 @@ struct Uploaded {
 pub struct PointsRenderer {
     layout: wgpu::BindGroupLayout,
     pipeline: wgpu::RenderPipeline,
+    /// One vertex per point, for 1-pixel points.
+    pixel_pipeline: wgpu::RenderPipeline,
     uploaded: Option<Uploaded>,
 }
 
@@ -67,15 +69,17 @@ impl PointsRenderer {
             ],
         );
         let module = shader(device, "points", include_str!("../../shaders/points.wgsl"));
-        let pass = Pass3d {
-            depth: true,
-            blend: false,
-            writes_id: true,
+        let pipeline = pipeline_3d(device, "points", &module, &layout, &Pass3d::OPAQUE);
+        let pixels = Pass3d {
+            vertex_entry: "vs_pixel",
+            topology: wgpu::PrimitiveTopology::PointList,
+            ..Pass3d::OPAQUE
         };
-        let pipeline = pipeline_3d(device, "points", &module, &layout, &pass);
+        let pixel_pipeline = pipeline_3d(device, "points as pixels", &module, &layout, &pixels);
         Self {
             layout,
             pipeline,
+            pixel_pipeline,
             uploaded: None,
         }
     }
@@ -96,18 +100,30 @@ impl PointsRenderer {
             return 0;
         };
         let limit = device.limits().max_storage_buffer_binding_size / POSITION_BYTES;
-        let count = cloud.len().min(usize::try_from(limit).unwrap_or(usize::MAX));
+        let count = cloud
+            .len()
+            .min(usize::try_from(limit).unwrap_or(usize::MAX));
         let shift = (DVec3::new(cloud.origin.x, cloud.origin.y, cloud.origin.z) - origin).as_vec3();
         let storage = wgpu::BufferUsages::STORAGE;
         let positions = &cloud.positions[..count];
         let positions = if shift == glam::Vec3::ZERO {
-            buffer_init(device, "point positions", bytemuck::cast_slice(positions), storage)
+            buffer_init(
+                device,
+                "point positions",
+                bytemuck::cast_slice(positions),
+                storage,
+            )
         } else {
             let shifted: Vec<[f32; 3]> = positions
                 .iter()
                 .map(|p| (glam::Vec3::from_array(*p) + shift).to_array())
                 .collect();
-            buffer_init(device, "point positions", bytemuck::cast_slice(&shifted), storage)
+            buffer_init(
+                device,
+                "point positions",
+                bytemuck::cast_slice(&shifted),
+                storage,
+            )
         };
         let appearance: Vec<[u32; 2]> = (0..count)
             .map(|i| {
@@ -175,11 +191,19 @@ impl PointsRenderer {
         self.uploaded.as_ref().map_or(0, |u| u.count)
     }
 
-    /// Draws at most `budget` points (a prefix of the draw order).
-    pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>, budget: usize) {
+    /// Draws at most `budget` points (a prefix of the draw order); `single_pixel` draws
+    /// each as one pixel of a point list (no splat quad, no highlight enlargement).
+    pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>, budget: usize, single_pixel: bool) {
         let Some(up) = &self.uploaded else {
             return;
         };
+        if single_pixel {
+            let n = up.count.min(budget).min(u32::MAX as usize) as u32;
+            pass.set_pipeline(&self.pixel_pipeline);
+            pass.set_bind_group(0, &up.bind_group, &[]);
+            pass.draw(0..n, 0..1);
+            return;
+        }
         // 6 vertices per point must fit the u32 vertex index.
         let n = up.count.min(budget).min(u32::MAX as usize / 6) as u32;
         if n == 0 {
@@ -209,6 +233,9 @@ mod tests {
         assert_eq!((a >> 16) & 0xFF, 2);
         assert_eq!(a >> 24, 128);
         assert_eq!(b, 123_456);
-        assert_eq!(pack_normal([0.0, -1.0, 1.0]), u32::from_le_bytes([0, 0x81, 0x7F, 0]));
+        assert_eq!(
+            pack_normal([0.0, -1.0, 1.0]),
+            u32::from_le_bytes([0, 0x81, 0x7F, 0])
+        );
     }
 }

@@ -71,7 +71,12 @@ impl Renderer {
     }
 
     /// Uploads a scene once (replacing the previous one).
-    pub fn set_scene(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, data: &SceneRenderData) {
+    pub fn set_scene(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        data: &SceneRenderData,
+    ) {
         self.palette = buffer_init(
             device,
             "palette",
@@ -103,7 +108,12 @@ impl Renderer {
 
     /// Incremental label upload: only `range` of the point arrays is written (growth
     /// animation).
-    pub fn update_point_labels(&mut self, queue: &wgpu::Queue, labels: &PointLabels, range: Range<usize>) {
+    pub fn update_point_labels(
+        &mut self,
+        queue: &wgpu::Queue,
+        labels: &PointLabels,
+        range: Range<usize>,
+    ) {
         self.points.update_labels(queue, labels, range);
     }
 
@@ -204,7 +214,10 @@ impl Renderer {
             self.mesh.draw(&mut pass);
         }
         if options.show_points {
-            self.points.draw(&mut pass, options.point_budget);
+            let single_pixel =
+                options.point_size == PointSize::Pixels(1.0) && options.highlight_point.is_none();
+            self.points
+                .draw(&mut pass, options.point_budget, single_pixel);
         }
         if options.show_frusta {
             self.frusta.draw(&mut pass);
@@ -223,7 +236,12 @@ impl Renderer {
     /// What is under a pixel of the last prepared frame (reads the id buffer back;
     /// blocks until the GPU has finished that frame). `None` on background or before the
     /// first frame.
-    pub fn pick(&self, device: &wgpu::Device, queue: &wgpu::Queue, pixel: [u32; 2]) -> Option<Picked> {
+    pub fn pick(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        pixel: [u32; 2],
+    ) -> Option<Picked> {
         let targets = self.targets.as_ref()?;
         let id = read_id(device, queue, targets, pixel).ok()?;
         Picked::decode(id)

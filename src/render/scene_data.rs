@@ -74,7 +74,8 @@ impl<'a> SceneRenderData<'a> {
             (_, Some(m)) if !m.positions.is_empty() => (&m.positions, m.origin),
             _ => return None,
         };
-        let shift = (DVec3::new(local_origin.x, local_origin.y, local_origin.z) - self.origin).as_vec3();
+        let shift =
+            (DVec3::new(local_origin.x, local_origin.y, local_origin.z) - self.origin).as_vec3();
         let stride = positions.len().div_ceil(BOUNDS_SAMPLE).max(1);
         let mut lo = glam::Vec3::ZERO;
         let mut hi = glam::Vec3::ZERO;

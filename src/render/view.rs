@@ -141,10 +141,13 @@ impl ViewCamera {
         self.target += shift;
     }
 
-    /// Scales the eye–target distance by `factor` (< 1 moves closer).
+    /// Scales the eye–target distance by `factor` (< 1 moves closer), and the clip planes
+    /// with it so what was in view stays in view.
     pub fn zoom(&mut self, factor: f32) {
         let factor = factor.clamp(1e-3, 1e3);
         self.eye = self.target + (self.eye - self.target) * factor;
+        self.near *= factor;
+        self.far *= factor;
     }
 
     /// Moves eye and target together along the view's forward, right and up axes (metres).
@@ -352,8 +355,14 @@ mod tests {
         };
         let (x0, y0) = ndc(-0.7, -0.4);
         let (x1, y1) = ndc(0.5, 0.3);
-        assert!((x0 + 1.0).abs() < 1e-5 && (y0 - 1.0).abs() < 1e-5, "{x0} {y0}");
-        assert!((x1 - 1.0).abs() < 1e-5 && (y1 + 1.0).abs() < 1e-5, "{x1} {y1}");
+        assert!(
+            (x0 + 1.0).abs() < 1e-5 && (y0 - 1.0).abs() < 1e-5,
+            "{x0} {y0}"
+        );
+        assert!(
+            (x1 - 1.0).abs() < 1e-5 && (y1 + 1.0).abs() < 1e-5,
+            "{x1} {y1}"
+        );
     }
 
     #[test]

@@ -84,7 +84,16 @@ fn class_render_from_each_photo_matches_its_ground_truth_mask() {
             image.name,
             100.0 * fraction
         );
-        assert!(scored > (width * height / 2) as usize, "{}: too few interior pixels", image.name);
-        assert!(fraction >= 0.98, "{}: only {:.2} % agree", image.name, 100.0 * fraction);
+        assert!(
+            scored > (width * height / 2) as usize,
+            "{}: too few interior pixels",
+            image.name
+        );
+        assert!(
+            fraction >= 0.98,
+            "{}: only {:.2} % agree",
+            image.name,
+            100.0 * fraction
+        );
     }
 }

@@ -50,7 +50,11 @@ fn options(size_px: f32) -> ViewOptions {
     }
 }
 
-fn renderer_for(cloud: Option<&PointCloud>, mesh: Option<&Mesh>, format: wgpu::TextureFormat) -> Renderer {
+fn renderer_for(
+    cloud: Option<&PointCloud>,
+    mesh: Option<&Mesh>,
+    format: wgpu::TextureFormat,
+) -> Renderer {
     let ctx = gpu();
     let palette = LabelSet::heritage_default();
     let data = SceneRenderData {
@@ -82,7 +86,11 @@ fn pick_returns_the_point_or_triangle_under_the_pixel() {
     };
     let mut renderer = renderer_for(Some(&points), Some(&mesh), wgpu::TextureFormat::Rgba8Unorm);
     let image = render_to_image(ctx, &mut renderer, &camera(), &options(6.0), SIZE).unwrap();
-    assert_eq!(rgb(&image, 48, 32), [235, 235, 235], "the white point at (0.5, 0, −1)");
+    assert_eq!(
+        rgb(&image, 48, 32),
+        [235, 235, 235],
+        "the white point at (0.5, 0, −1)"
+    );
     let pick = |c, r| renderer.pick(&ctx.device, &ctx.queue, [c, r]);
     assert_eq!(pick(48, 32), Some(Picked::Point(0)));
     assert_eq!(pick(16, 24), Some(Picked::Point(1)));
@@ -204,6 +212,64 @@ fn srgb_output_targets_store_the_same_colours() {
     let b = render_to_image(ctx, &mut srgb, &camera(), &opts, SIZE).unwrap();
     assert_eq!(rgb(&a, 32, 32), [255, 200, 0], "lichen");
     for (p, q) in a.pixels().zip(b.pixels()) {
-        assert!(p.0.iter().zip(q.0).all(|(x, y)| x.abs_diff(y) <= 1), "{p:?} {q:?}");
+        assert!(
+            p.0.iter().zip(q.0).all(|(x, y)| x.abs_diff(y) <= 1),
+            "{p:?} {q:?}"
+        );
     }
+}
+
+#[test]
+fn pick_finds_a_camera_by_its_frustum_base() {
+    use ashlar::model::{Camera, CameraModel, OpencvIntrinsics, Pose};
+    use ashlar::render::SceneCamera;
+    let ctx = gpu();
+    // A photo camera 4 m ahead on our axis, looking further along −z: its frustum base
+    // (0.4 m deep without geometry: 4 % of the 10 m default diagonal, so ±0.4·20/5 = ±1.6 m
+    // wide at 4.4 m: NDC ±0.36) is centred in view; its four edges meet at the centre.
+    let photo = Camera {
+        width: 40,
+        height: 30,
+        model: CameraModel::Opencv(OpencvIntrinsics {
+            fx: 5.0,
+            fy: 5.0,
+            cx: 20.0,
+            cy: 15.0,
+            k: [0.0; 6],
+            p: [0.0; 2],
+            s: [0.0; 4],
+        }),
+        camera_from_world: Pose::look_at(
+            Vector3::new(0.0, 0.0, -4.0),
+            Vector3::new(0.0, 0.0, -10.0),
+            Vector3::y(),
+        ),
+    };
+    let palette = LabelSet::heritage_default();
+    let data = SceneRenderData {
+        cloud: None,
+        mesh: None,
+        cameras: vec![SceneCamera {
+            name: "IMG".into(),
+            camera: photo,
+            thumbnail: Some(image::RgbaImage::from_pixel(
+                8,
+                6,
+                image::Rgba([250, 10, 10, 255]),
+            )),
+        }],
+        palette: &palette,
+        origin: DVec3::ZERO,
+    };
+    let mut renderer = Renderer::new(&ctx.device, wgpu::TextureFormat::Rgba8Unorm);
+    renderer.set_scene(&ctx.device, &ctx.queue, &data);
+    let image = render_to_image(ctx, &mut renderer, &camera(), &options(1.0), SIZE).unwrap();
+    assert_eq!(
+        renderer.pick(&ctx.device, &ctx.queue, [32, 32]),
+        Some(Picked::Camera(0))
+    );
+    // Between the edges, at NDC (0.2, 0), the base shows the (red) thumbnail.
+    let [r, g, _] = rgb(&image, 38, 32);
+    assert!(r > 200 && g < 60, "{r} {g}");
+    assert_eq!(renderer.pick(&ctx.device, &ctx.queue, [2, 2]), None);
 }

@@ -2,8 +2,8 @@
 //! compared with the committed PNGs under `tests/snapshots/render/`.
 
 use ashlar::render::{
-    ColorMode, ImageLayerData, MeshShading, PointSize, ProjectedPoint, Renderer,
-    SceneRenderData, ViewCamera, ViewOptions, render_image_view, render_to_image,
+    ColorMode, ImageLayerData, MeshShading, PointSize, ProjectedPoint, Renderer, SceneRenderData,
+    ViewCamera, ViewOptions, render_image_view, render_to_image,
 };
 
 use super::support::{assert_snapshot, demo, gpu};
@@ -21,9 +21,8 @@ fn render(options: &ViewOptions, close_up: bool) -> image::RgbaImage {
     let (lo, hi) = data.bounds().unwrap();
     let mut camera = ViewCamera::framing(lo, hi);
     if close_up {
-        // Twice as near, turned a little.
-        camera.orbit(0.5, 0.0);
-        camera.zoom(0.5);
+        // Nearer, from the same side.
+        camera.zoom(0.6);
     }
     render_to_image(ctx, &mut renderer, &camera, options, SIZE).unwrap()
 }

@@ -93,14 +93,21 @@ pub fn assert_snapshot(name: &str, image: &RgbaImage) {
 fn compare(old: &RgbaImage, new: &RgbaImage) -> Option<(String, Option<RgbaImage>)> {
     if old.dimensions() != new.dimensions() {
         return Some((
-            format!("size {:?} instead of {:?}", new.dimensions(), old.dimensions()),
+            format!(
+                "size {:?} instead of {:?}",
+                new.dimensions(),
+                old.dimensions()
+            ),
             None,
         ));
     }
     let mut diff = RgbaImage::new(old.width(), old.height());
     let mut differing = 0usize;
     for ((a, b), d) in old.pixels().zip(new.pixels()).zip(diff.pixels_mut()) {
-        let off = a.0.iter().zip(b.0).any(|(x, y)| x.abs_diff(y) > CHANNEL_TOLERANCE);
+        let off =
+            a.0.iter()
+                .zip(b.0)
+                .any(|(x, y)| x.abs_diff(y) > CHANNEL_TOLERANCE);
         if off {
             differing += 1;
             d.0 = [255, 0, 0, 255];

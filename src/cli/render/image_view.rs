@@ -72,7 +72,8 @@ fn projected_points(
         height: camera.height,
         pixels: &zeros,
     };
-    let spacing = SpatialIndex::build(&cloud.positions, &IndexParams::default()).mean_spacing(10_000);
+    let spacing =
+        SpatialIndex::build(&cloud.positions, &IndexParams::default()).mean_spacing(10_000);
     let params = MappingParams {
         spacing: Spacing::Uniform(spacing.max(1e-4)),
         ..MappingParams::default()
@@ -91,10 +92,9 @@ fn projected_points(
                 scene.labels.get(class).map_or([128; 3], |c| c.color)
             };
             let color = match color {
-                ColorArg::Rgb | ColorArg::Normal => cloud
-                    .colors
-                    .as_ref()
-                    .map_or_else(class_color, |c| c[i]),
+                ColorArg::Rgb | ColorArg::Normal => {
+                    cloud.colors.as_ref().map_or_else(class_color, |c| c[i])
+                }
                 _ => class_color(),
             };
             Some(ProjectedPoint {

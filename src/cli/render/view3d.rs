@@ -25,7 +25,10 @@ pub fn with_labels(mut scene: Scene, labels: Option<&Path>) -> Result<Scene> {
         return Ok(scene);
     };
     let Some(cloud) = scene.cloud.as_mut() else {
-        bail!("--labels {} needs a scene with a point cloud", path.display());
+        bail!(
+            "--labels {} needs a scene with a point cloud",
+            path.display()
+        );
     };
     let annotated = crate::io::read_point_cloud(path, &scene.labels)?;
     if annotated.len() != cloud.len() {
@@ -116,7 +119,11 @@ pub fn render(ctx: &GpuContext, scene: &Scene, args: &RenderArgs) -> Result<Rgba
 }
 
 /// The `--camera` camera (world coordinates), else one framing the scene.
-fn view_camera(data: &SceneRenderData, camera: Option<[f64; 9]>, origin: DVec3) -> Result<ViewCamera> {
+fn view_camera(
+    data: &SceneRenderData,
+    camera: Option<[f64; 9]>,
+    origin: DVec3,
+) -> Result<ViewCamera> {
     let Some((lo, hi)) = data.bounds() else {
         bail!("the scene has neither a point cloud nor a mesh to render");
     };
@@ -126,7 +133,9 @@ fn view_camera(data: &SceneRenderData, camera: Option<[f64; 9]>, origin: DVec3) 
         let target = (DVec3::new(c[3], c[4], c[5]) - origin).as_vec3();
         let up = Vec3::new(c[6] as f32, c[7] as f32, c[8] as f32);
         if (target - eye).length() < 1e-6 || up.cross(target - eye).length() < 1e-9 {
-            bail!("--camera: the eye must differ from the target and up must not point along the view");
+            bail!(
+                "--camera: the eye must differ from the target and up must not point along the view"
+            );
         }
         let radius = 0.5 * (hi - lo).length();
         let distance = (0.5 * (lo + hi) - eye).length();
