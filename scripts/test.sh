@@ -5,7 +5,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-apt_packages=(python3 python3-venv)
+# mesa-vulkan-drivers + libvulkan1: Mesa's lavapipe, the CPU Vulkan driver the GPU renderer's
+# tests run on (they fail, not skip, without an adapter).
+apt_packages=(python3 python3-venv mesa-vulkan-drivers libvulkan1)
 missing=()
 for pkg in "${apt_packages[@]}"; do
     dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
@@ -26,5 +28,5 @@ fi
 export ASHLAR_PYTHON="$PWD/$venv/bin/python"
 
 cargo fmt --check
-cargo clippy --all-targets --features sam -- -D warnings
-cargo test --features sam
+cargo clippy --all-targets --features sam,gpu -- -D warnings
+cargo test --features sam,gpu
