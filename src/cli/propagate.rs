@@ -13,9 +13,10 @@ use crate::algo::growing::NormalReference;
 use crate::algo::outliers::OutlierParams;
 use crate::algo::propagate::{MaskedImage, PropagateParams, PropagateReport, propagate};
 use crate::algo::summary::{PropagationSummary, write_summary_csv};
+use crate::export::write_split_classes;
 use crate::io::masks::{ImageMasks, read_mask_dir};
 use crate::io::scene::read_label_set;
-use crate::model::{LabelSet, PointCloud, Scene};
+use crate::model::Scene;
 
 /// Arguments of `ashlar propagate`.
 #[derive(Debug, clap::Args)]
@@ -41,14 +42,21 @@ pub struct PropagateArgs {
     /// Largest angle between the expansion vector and the class plane, degrees.
     #[arg(long, value_name = "DEG")]
     pub plane_angle: Option<f32>,
-    /// Largest CIELAB colour difference to the class colour.
+    /// Largest CIELAB colour difference to the class colour (uniform classes).
     #[arg(long, value_name = "X")]
     pub delta_e: Option<f32>,
+    /// Textured classes may grow within this many RMS ΔE of their seeds' colour spread
+    /// (0 = one threshold for every class).
+    #[arg(long, value_name = "K")]
+    pub delta_e_spread: Option<f32>,
+    /// Largest colour threshold a textured class may reach.
+    #[arg(long, value_name = "X")]
+    pub textured_delta_e: Option<f32>,
     /// Compare normals with the class's mean normal instead of the local one.
     #[arg(long)]
     pub global_normal: bool,
-    /// Mask border erosion in pixels (against edge bleed).
-    #[arg(long, value_name = "PX", default_value_t = 0)]
+    /// Mask border erosion in pixels (against edge bleed; growth relabels the border).
+    #[arg(long, value_name = "PX", default_value_t = 1)]
     pub erode: u32,
     /// Remove statistical outliers (k = 16, 2σ) from growth.
     #[arg(long)]
@@ -117,7 +125,8 @@ pub fn run(args: &PropagateArgs) -> anyhow::Result<()> {
     let clock = Instant::now();
     crate::io::write_point_cloud(&args.out, &cloud, &labels)?;
     if let Some(dir) = &args.split_classes {
-        write_split_classes(dir, &cloud, &labels, &args.out)?;
+        let extension = crate::io::extension(&args.out);
+        write_split_classes(dir, &cloud, &labels, &extension)?;
     }
     if let Some(path) = &args.summary {
         write_summary_csv(path, &report.summary)?;
@@ -182,44 +191,16 @@ fn params(args: &PropagateArgs, gsd_m: f32) -> PropagateParams {
     if let Some(v) = args.delta_e {
         growing.max_delta_e = v;
     }
+    if let Some(v) = args.delta_e_spread {
+        growing.delta_e_per_spread = v;
+    }
+    if let Some(v) = args.textured_delta_e {
+        growing.max_textured_delta_e = v;
+    }
     if args.global_normal {
         growing.normal_reference = NormalReference::Global;
     }
     params
-}
-
-/// One cloud per labelled class, named after the class, in the output's format.
-fn write_split_classes(
-    dir: &std::path::Path,
-    cloud: &PointCloud,
-    labels: &LabelSet,
-    out: &std::path::Path,
-) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("{}: cannot create the folder", dir.display()))?;
-    let extension = crate::io::extension(out);
-    for class in labels.classes.iter().filter(|c| c.id != 0) {
-        let members: Vec<usize> = (0..cloud.len())
-            .filter(|&i| cloud.labels.class[i] == class.id)
-            .collect();
-        if members.is_empty() {
-            continue;
-        }
-        let name: String = class
-            .name
-            .chars()
-            .map(|c| {
-                if c.is_ascii_alphanumeric() {
-                    c.to_ascii_lowercase()
-                } else {
-                    '_'
-                }
-            })
-            .collect();
-        let path = dir.join(format!("{:02}_{name}.{extension}", class.id));
-        crate::io::write_point_cloud(&path, &cloud.select(&members), labels)?;
-    }
-    Ok(())
 }
 
 /// Seed 002 Table 2 for the terminal.
