@@ -2,8 +2,8 @@
 //!
 //! Layers point one way (see `STYLE.md`):
 //! `model` (plain data and camera math) ← `io` (file formats) and `algo` (CPU algorithms)
-//! ← `demo` (the synthetic scene with ground truth) and `export` (project exports) ← `cli`
-//! (the command line).
+//! ← `demo` (the synthetic scene with ground truth) and `export` (project exports)
+//! ← `render` (wgpu, feature `gpu`) ← `cli` (the command line).
 
 pub mod algo;
 pub mod cli;
@@ -13,3 +13,5 @@ pub mod export;
 pub mod inference;
 pub mod io;
 pub mod model;
+#[cfg(feature = "gpu")]
+pub mod render;

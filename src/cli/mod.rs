@@ -7,6 +7,7 @@ pub mod demo;
 pub mod export;
 pub mod info;
 pub mod propagate;
+pub mod render;
 pub mod scene_args;
 pub mod segment;
 
@@ -39,7 +40,7 @@ pub enum Command {
     /// Objects, volumes and damage grades from instance labels.
     Damage(damage::DamageArgs),
     /// Render a scene view to a PNG (headless).
-    Render(PendingArgs),
+    Render(render::RenderArgs),
     /// Export a project's labels.
     Export(export::ExportArgs),
     /// Compare a prediction with ground truth.
@@ -83,6 +84,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Damage(args)) => damage::run(&args),
         Some(Command::Propagate(args)) => propagate::run(&args),
         Some(Command::Segment(args)) => segment::run(&args),
+        Some(Command::Render(args)) => render::run(&args),
         Some(Command::Export(args)) => export::run(&args),
         Some(other) => anyhow::bail!("`ashlar {}` is not implemented yet", other.name()),
         None => anyhow::bail!(
