@@ -28,5 +28,6 @@ fi
 export ASHLAR_PYTHON="$PWD/$venv/bin/python"
 
 cargo fmt --check
-cargo clippy --all-targets --features sam,gpu -- -D warnings
-cargo test --features sam,gpu
+# ui-tests = the desktop app (and the GPU renderer) plus its egui_kittest tests.
+cargo clippy --all-targets --features sam,ui-tests -- -D warnings
+cargo test --features sam,ui-tests
