@@ -7,4 +7,5 @@ mod demo_scene;
 mod export;
 mod info;
 mod laspy;
+mod segment_demo;
 mod support;

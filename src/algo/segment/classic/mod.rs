@@ -18,18 +18,20 @@
 //! 4. Clean-up: opening, the components holding a click (largest in the box if only a
 //!    box), hole filling, closing. The result is upsampled by bilinear interpolation of the
 //!    signed log-likelihood field, so edges stay smooth at full resolution.
+//! 5. Zoom (`zoom.rs`): when the object found is small against the photo, steps 1–4 run
+//!    again on a crop around it (its extent, at least a tenth of the photo, on every side),
+//!    at up to full resolution; that result is kept unless it runs off the crop.
 //!
 //! Scores are SAM's *stability score*: the IoU between the mask thresholded at −1 and +1
 //! (in log-likelihood units). With `multimask`, masks at three thresholds are returned.
 
 pub mod clicks;
-#[cfg(test)]
-mod demo_check;
 pub mod gaussian;
 pub mod lab;
 mod refine;
 #[cfg(test)]
 mod synthetic;
+mod zoom;
 
 use std::sync::Arc;
 
@@ -37,7 +39,7 @@ use image::RgbImage;
 use image::imageops::{FilterType, resize};
 
 use super::{Prompt, ScoredMask, SegmentError, Segmenter};
-pub use clicks::interior_clicks;
+pub use clicks::{corrective_click, interior_clicks};
 use lab::LabImage;
 
 /// Tuning of the weight-free segmenter.
@@ -78,14 +80,47 @@ impl Segmenter for ClassicSegmenter {
     }
 }
 
-/// Segments `image` from `prompt` without any model (see the module docs).
+/// Segments `image` from `prompt` without any model (see the module docs): on the whole
+/// photo at the working scale, then, when the object is small, again on a crop around it
+/// at a finer scale (kept unless the object runs off the crop).
 pub fn segment_classic(
     image: &RgbImage,
     prompt: &Prompt,
     params: &ClassicParams,
 ) -> Result<Vec<ScoredMask>, SegmentError> {
+    let size = image.dimensions();
+    prompt.validate(size.0, size.1)?;
+    let whole = segment_at_working_scale(image, prompt, params);
+    // Around the object found; when that is large (or leaked), around the prompt alone.
+    let region = zoom::Region::around(&whole, prompt, size, params.working_side)
+        .or_else(|| zoom::Region::around(&[], prompt, size, params.working_side));
+    let Some(region) = region else {
+        return Ok(whole);
+    };
+    let zoomed =
+        segment_at_working_scale(&region.crop(image), &region.local_prompt(prompt), params);
+    if zoomed
+        .iter()
+        .any(|m| m.mask.is_empty() || region.cuts(&m.mask, size))
+    {
+        return Ok(whole);
+    }
+    Ok(zoomed
+        .into_iter()
+        .map(|m| ScoredMask {
+            mask: region.paste(&m.mask, size),
+            ..m
+        })
+        .collect())
+}
+
+/// One pass of the segmenter over all of `image`, resampled to the working size.
+fn segment_at_working_scale(
+    image: &RgbImage,
+    prompt: &Prompt,
+    params: &ClassicParams,
+) -> Vec<ScoredMask> {
     let (w, h) = image.dimensions();
-    prompt.validate(w, h)?;
     let long = w.max(h);
     let scale = (params.working_side.max(16) as f32 / long as f32).min(1.0);
     let (ww, wh) = (
@@ -121,7 +156,7 @@ pub fn segment_classic(
         })
         .collect();
     out.sort_by(|a, b| b.score.total_cmp(&a.score));
-    Ok(out)
+    out
 }
 
 #[cfg(test)]
