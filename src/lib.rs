@@ -2,7 +2,8 @@
 //!
 //! Layers point one way (see `STYLE.md`):
 //! `model` (plain data and camera math) ← `io` (file formats) and `algo` (CPU algorithms)
-//! ← `demo` (the synthetic scene with ground truth) ← `cli` (the command line).
+//! ← `demo` (the synthetic scene with ground truth) ← `cli` (the command line) and `ui`
+//! (the desktop app, feature `app`).
 
 pub mod algo;
 pub mod cli;
@@ -11,3 +12,5 @@ pub mod demo;
 pub mod inference;
 pub mod io;
 pub mod model;
+#[cfg(feature = "app")]
+pub mod ui;

@@ -87,13 +87,13 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         .map(|(stage, secs)| format!("{} {secs:.1} s", stage.label()))
         .collect();
     println!("time by stage: {}", stages.join(", "));
-    if !args.headless {
-        println!(
-            "the desktop app is not part of this build yet; open the scene later with `ashlar open {}`",
-            summary.out.display()
-        );
+    if args.headless {
+        return Ok(());
     }
-    Ok(())
+    if cfg!(feature = "app") {
+        println!("opening it in the app (pass --headless to only write it)");
+    }
+    super::open::launch(Some(&summary.out))
 }
 
 #[cfg(test)]

@@ -5,6 +5,7 @@ pub mod bench;
 pub mod damage;
 pub mod demo;
 pub mod info;
+pub mod open;
 pub mod propagate;
 pub mod scene_args;
 pub mod segment;
@@ -28,7 +29,7 @@ pub enum Command {
     /// Summarize a scene: images, cameras, camera models, points, triangles, bounds, GSD.
     Info(info::InfoArgs),
     /// Open a scene or project in the app.
-    Open(PendingArgs),
+    Open(open::OpenArgs),
     /// Generate the built-in synthetic heritage scene with ground truth.
     Demo(demo::DemoArgs),
     /// Project image masks into the point cloud and grow the labels.
@@ -82,9 +83,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Damage(args)) => damage::run(&args),
         Some(Command::Propagate(args)) => propagate::run(&args),
         Some(Command::Segment(args)) => segment::run(&args),
+        Some(Command::Open(args)) => open::run(&args),
         Some(other) => anyhow::bail!("`ashlar {}` is not implemented yet", other.name()),
-        None => anyhow::bail!(
-            "the desktop app is not implemented yet; try `ashlar info SCENE` or `ashlar --help`"
-        ),
+        None => open::launch(None),
     }
 }

@@ -116,6 +116,9 @@ pub struct WaveProgress<'a> {
     pub added: &'a [u32],
     /// Members per growing class after this wave, ascending class id.
     pub class_counts: &'a [ClassCount],
+    /// Every point's labels after this wave (the classes of `added`, and on wave 1 the
+    /// projected labels the growth started from), for live display.
+    pub labels: &'a PointLabels,
 }
 
 /// The outcome of growing.
@@ -203,6 +206,7 @@ pub fn grow_regions(
             wave: result.waves,
             added: &added_points,
             class_counts: &result.class_counts,
+            labels,
         };
         if progress(&report).is_break() {
             result.cancelled = true;

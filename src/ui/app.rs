@@ -1,0 +1,306 @@
+//! The eframe app: a small state machine — start screen → loading (with progress) →
+//! workspace — plus what is global to all screens: the menu bar, the shortcut overlay,
+//! drag & drop, the recent list and the unsaved-changes prompt on close.
+
+use std::path::PathBuf;
+
+use crate::demo::DemoParams;
+
+use super::help;
+use super::jobs::loading::{LoadJob, LoadMessage, OpenRequest, demo_cache_dir};
+use super::settings::Settings;
+use super::shortcuts::{Action, SHORTCUTS};
+use super::start_screen::{self, StartChoice};
+use super::workspace::Workspace;
+
+/// How the app starts.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AppOptions {
+    /// Open this at once (else the start screen).
+    pub open: Option<OpenRequest>,
+    /// The demo scene "Open the demo scene" generates.
+    pub demo: DemoParams,
+    /// Where settings (the recent list) live; `None` keeps them in memory only.
+    pub settings_path: Option<PathBuf>,
+}
+
+impl Default for AppOptions {
+    fn default() -> Self {
+        let mut demo = DemoParams {
+            points: 250_000,
+            images: 8,
+            width: 1000,
+            height: 750,
+            ..DemoParams::default()
+        };
+        demo.out = demo_cache_dir(&demo);
+        Self {
+            open: None,
+            demo,
+            settings_path: Settings::default_path(),
+        }
+    }
+}
+
+/// Which screen is up.
+enum Screen {
+    Start { error: Option<String> },
+    Loading { job: LoadJob, stage: String, fraction: f32 },
+    Workspace(Box<Workspace>),
+}
+
+/// The Ashlar desktop app.
+pub struct AshlarApp {
+    screen: Screen,
+    options: AppOptions,
+    settings: Settings,
+    show_help: bool,
+    confirm_close: bool,
+    closing: bool,
+}
+
+impl AshlarApp {
+    /// Builds the app (dark theme) and starts opening `options.open`, if given.
+    pub fn new(cc: &eframe::CreationContext<'_>, options: AppOptions) -> Self {
+        cc.egui_ctx.set_theme(egui::Theme::Dark);
+        let settings = options
+            .settings_path
+            .as_deref()
+            .map(Settings::load)
+            .unwrap_or_default();
+        let mut app = Self {
+            screen: Screen::Start { error: None },
+            options,
+            settings,
+            show_help: false,
+            confirm_close: false,
+            closing: false,
+        };
+        if let Some(request) = app.options.open.clone() {
+            app.open(&cc.egui_ctx, request);
+        }
+        app
+    }
+
+    /// The workspace, once a scene is open.
+    pub fn workspace(&self) -> Option<&Workspace> {
+        match &self.screen {
+            Screen::Workspace(ws) => Some(ws),
+            _ => None,
+        }
+    }
+
+    /// The workspace, mutably.
+    pub fn workspace_mut(&mut self) -> Option<&mut Workspace> {
+        match &mut self.screen {
+            Screen::Workspace(ws) => Some(ws),
+            _ => None,
+        }
+    }
+
+    /// Whether a scene is being opened.
+    pub fn is_loading(&self) -> bool {
+        matches!(self.screen, Screen::Loading { .. })
+    }
+
+    /// Starts opening a scene or the demo in the background.
+    pub fn open(&mut self, ctx: &egui::Context, request: OpenRequest) {
+        let wake = ctx.clone();
+        match LoadJob::spawn(request.clone(), move || wake.request_repaint()) {
+            Ok(job) => {
+                self.screen = Screen::Loading {
+                    stage: format!("opening {}", request.describe()),
+                    fraction: 0.0,
+                    job,
+                };
+            }
+            Err(e) => {
+                self.screen = Screen::Start {
+                    error: Some(format!("could not start loading: {e}")),
+                }
+            }
+        }
+    }
+
+    fn open_choice(&mut self, ctx: &egui::Context, choice: StartChoice) {
+        match choice {
+            StartChoice::Demo => self.open(ctx, OpenRequest::Demo(self.options.demo.clone())),
+            StartChoice::Open(path) => self.open(ctx, OpenRequest::Scene(path)),
+            StartChoice::Browse => {
+                if let Some(path) = rfd::FileDialog::new()
+                    .set_title("Open a scene or project folder")
+                    .pick_folder()
+                {
+                    self.open(ctx, OpenRequest::Scene(path));
+                }
+            }
+        }
+    }
+
+    fn poll_loading(&mut self, ctx: &egui::Context) {
+        let Screen::Loading {
+            job,
+            stage,
+            fraction,
+        } = &mut self.screen
+        else {
+            return;
+        };
+        let mut finished = None;
+        for message in job.messages.try_iter() {
+            match message {
+                LoadMessage::Progress {
+                    stage: s,
+                    fraction: f,
+                } => {
+                    *stage = s;
+                    *fraction = f;
+                }
+                LoadMessage::Done(loaded) => finished = Some(Ok(loaded)),
+                LoadMessage::Failed(e) => finished = Some(Err(e)),
+            }
+        }
+        match finished {
+            Some(Ok(loaded)) => {
+                if !matches!(job.request, OpenRequest::Demo(_)) {
+                    self.settings.remember(&loaded.path);
+                    self.save_settings();
+                }
+                self.screen = Screen::Workspace(Box::new(Workspace::new(ctx, *loaded)));
+            }
+            Some(Err(error)) => self.screen = Screen::Start { error: Some(error) },
+            None => {}
+        }
+    }
+
+    fn save_settings(&self) {
+        if let Some(path) = &self.options.settings_path {
+            if let Err(e) = self.settings.save(path) {
+                eprintln!("warning: could not save settings: {e}");
+            }
+        }
+    }
+
+    fn global_keys(&mut self, ctx: &egui::Context) {
+        let help = SHORTCUTS.iter().find(|s| s.action == Action::Help);
+        let open = SHORTCUTS.iter().find(|s| s.action == Action::Open);
+        ctx.input_mut(|i| {
+            if help.is_some_and(|h| h.keys.iter().any(|k| i.consume_shortcut(k))) {
+                self.show_help = !self.show_help;
+            }
+            if open.is_some_and(|o| o.keys.iter().any(|k| i.consume_shortcut(k))) {
+                self.screen_open_dialog_requested();
+            }
+        });
+    }
+
+    fn screen_open_dialog_requested(&mut self) {
+        if let Some(path) = rfd::FileDialog::new()
+            .set_title("Open a scene or project folder")
+            .pick_folder()
+        {
+            self.options.open = Some(OpenRequest::Scene(path));
+        }
+    }
+
+    fn menu_bar(&mut self, ui: &mut egui::Ui) {
+        let ctx = ui.ctx().clone();
+        egui::MenuBar::new().ui(ui, |ui| {
+            ui.menu_button("File", |ui| {
+                if ui.button("Open scene or project… (Ctrl+O)").clicked() {
+                    self.screen_open_dialog_requested();
+                }
+                if ui.button("Open the demo scene").clicked() {
+                    self.options.open = Some(OpenRequest::Demo(self.options.demo.clone()));
+                }
+                if ui.button("Quit").clicked() {
+                    ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+                }
+            });
+            if let Some(ws) = self.workspace_mut() {
+                ui.menu_button("Edit", |ui| {
+                    if ui.button("Undo (Ctrl+Z)").clicked() {
+                        ws.run_action(&ctx, Action::Undo);
+                    }
+                    if ui.button("Redo (Ctrl+Shift+Z)").clicked() {
+                        ws.run_action(&ctx, Action::Redo);
+                    }
+                });
+            }
+            ui.menu_button("Help", |ui| {
+                if ui.button("Keyboard shortcuts (F1)").clicked() {
+                    self.show_help = true;
+                }
+            });
+        });
+    }
+
+    fn close_prompt(&mut self, ctx: &egui::Context) {
+        let close_requested = ctx.input(|i| i.viewport().close_requested());
+        let dirty = self.workspace().is_some_and(|w| w.dirty);
+        if close_requested && dirty && !self.closing {
+            ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
+            self.confirm_close = true;
+        }
+        if !self.confirm_close {
+            return;
+        }
+        let modal = egui::Modal::new(egui::Id::unique("unsaved")).show(ctx, |ui| {
+            ui.heading("Unsaved changes");
+            ui.label("The labels changed since the last save.");
+            ui.horizontal(|ui| {
+                if ui.button("Discard and quit").clicked() {
+                    self.closing = true;
+                    self.confirm_close = false;
+                    ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+                }
+                if ui.button("Keep working").clicked() {
+                    self.confirm_close = false;
+                }
+            });
+        });
+        if modal.should_close() {
+            self.confirm_close = false;
+        }
+    }
+}
+
+impl eframe::App for AshlarApp {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        let ctx = ui.ctx().clone();
+        self.poll_loading(&ctx);
+        self.global_keys(&ctx);
+        if let Some(path) = ctx.input(|i| i.raw.dropped_files.first().map(|f| f.path().to_path_buf())) {
+            self.options.open = Some(OpenRequest::Scene(path));
+        }
+        if let Some(request) = self.options.open.take() {
+            self.open(&ctx, request);
+        }
+        egui::Panel::top("menu").show(ui, |ui| self.menu_bar(ui));
+        let mut choice = None;
+        match &mut self.screen {
+            Screen::Start { error } => {
+                let recent = self.settings.recent.clone();
+                egui::CentralPanel::default().show(ui, |ui| {
+                    choice = start_screen::ui(ui, &recent, error.as_deref());
+                });
+            }
+            Screen::Loading { stage, fraction, .. } => {
+                egui::CentralPanel::default().show(ui, |ui| {
+                    ui.vertical_centered(|ui| {
+                        ui.add_space(ui.available_height() * 0.35);
+                        ui.heading("Opening…");
+                        ui.add(egui::ProgressBar::new(*fraction).desired_width(360.0).text(stage.as_str()));
+                        ui.spinner();
+                    });
+                });
+            }
+            Screen::Workspace(ws) => ws.ui(ui),
+        }
+        if let Some(choice) = choice {
+            self.open_choice(&ctx, choice);
+        }
+        help::ui(&ctx, &mut self.show_help);
+        self.close_prompt(&ctx);
+    }
+}

@@ -1,0 +1,161 @@
+//! Opening a scene (or generating the demo scene first) on a background thread, with
+//! progress for the loading screen.
+//!
+//! The demo scene is generated once per parameter set into the cache folder
+//! (`$XDG_CACHE_HOME/ashlar`, else `~/.cache/ashlar`) and reused afterwards. After the scene
+//! is read, every photo is decoded once (the decoded pixels stay cached in its
+//! [`LazyImage`](crate::model::LazyImage)) to make the strip's thumbnails.
+
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{Receiver, channel};
+
+use image::RgbImage;
+
+use crate::demo::{DemoParams, Progress, generate};
+use crate::io::scene::{SceneOverrides, load_scene};
+use crate::model::Scene;
+
+/// What to open.
+#[derive(Clone, Debug, PartialEq)]
+pub enum OpenRequest {
+    /// A scene folder or `scene.json`.
+    Scene(PathBuf),
+    /// The built-in demo scene with these parameters, generated into `out` unless a scene
+    /// is already there.
+    Demo(DemoParams),
+}
+
+impl OpenRequest {
+    /// What the loading screen says it is opening.
+    pub fn describe(&self) -> String {
+        match self {
+            Self::Scene(path) => path.display().to_string(),
+            Self::Demo(p) => format!(
+                "the demo scene ({} photos, {} points)",
+                p.images, p.points
+            ),
+        }
+    }
+}
+
+/// An opened scene with what the workspace needs at once.
+pub struct LoadedScene {
+    /// The scene.
+    pub scene: Scene,
+    /// One small RGB thumbnail per photo (`None` when the photo cannot be read).
+    pub thumbnails: Vec<Option<RgbImage>>,
+    /// Median ground sampling distance in metres (growth radius unit).
+    pub gsd_m: f64,
+    /// The folder the scene came from (what recent lists remember).
+    pub path: PathBuf,
+}
+
+/// A message from the loader.
+pub enum LoadMessage {
+    /// `fraction` (0..=1) of `stage` is done.
+    Progress {
+        /// What is happening.
+        stage: String,
+        /// Fraction done.
+        fraction: f32,
+    },
+    /// The scene is ready.
+    Done(Box<LoadedScene>),
+    /// Opening failed; the message names the file and the reason.
+    Failed(String),
+}
+
+/// A running load.
+pub struct LoadJob {
+    /// Loader messages.
+    pub messages: Receiver<LoadMessage>,
+    /// What is being opened.
+    pub request: OpenRequest,
+}
+
+/// The folder the demo scene with `params` is cached in.
+pub fn demo_cache_dir(params: &DemoParams) -> PathBuf {
+    let base = std::env::var_os("XDG_CACHE_HOME")
+        .filter(|v| !v.is_empty())
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))
+        .unwrap_or_else(std::env::temp_dir);
+    base.join("ashlar").join(format!(
+        "demo-s{}-p{}-i{}-{}x{}",
+        params.seed, params.points, params.images, params.width, params.height
+    ))
+}
+
+impl LoadJob {
+    /// Starts loading; `wake` is called after every message (`request_repaint`).
+    pub fn spawn(request: OpenRequest, wake: impl Fn() + Send + 'static) -> std::io::Result<Self> {
+        let (tx, messages) = channel();
+        let job_request = request.clone();
+        std::thread::Builder::new()
+            .name("ashlar-load".into())
+            .spawn(move || {
+                let mut report = |stage: &str, fraction: f32| {
+                    let _ = tx.send(LoadMessage::Progress {
+                        stage: stage.to_owned(),
+                        fraction,
+                    });
+                    wake();
+                };
+                let message = match load(&job_request, &mut report) {
+                    Ok(loaded) => LoadMessage::Done(Box::new(loaded)),
+                    Err(e) => LoadMessage::Failed(e),
+                };
+                let _ = tx.send(message);
+                wake();
+            })?;
+        Ok(Self { messages, request })
+    }
+}
+
+fn load(request: &OpenRequest, report: &mut dyn FnMut(&str, f32)) -> Result<LoadedScene, String> {
+    let path = match request {
+        OpenRequest::Scene(path) => path.clone(),
+        OpenRequest::Demo(params) => {
+            if !params.out.join("scene.json").is_file() {
+                generate(params, &mut |p: Progress| {
+                    let fraction = p.done as f32 / p.total.max(1) as f32;
+                    report(&format!("generating the demo: {}", p.stage.label()), fraction);
+                })
+                .map_err(|e| format!("generating the demo scene: {e}"))?;
+            }
+            params.out.clone()
+        }
+    };
+    report("reading the scene", 0.0);
+    let scene = load_scene(&path, &SceneOverrides::default()).map_err(|e| e.to_string())?;
+    let thumbnails = thumbnails(&scene, report);
+    report("measuring the ground sampling distance", 1.0);
+    let gsd_m = scene.gsd_median().unwrap_or(0.01);
+    Ok(LoadedScene {
+        scene,
+        thumbnails,
+        gsd_m,
+        path: canonical(&path),
+    })
+}
+
+fn canonical(path: &Path) -> PathBuf {
+    std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
+}
+
+/// Thumbnails 160 px wide, decoding each photo once.
+fn thumbnails(scene: &Scene, report: &mut dyn FnMut(&str, f32)) -> Vec<Option<RgbImage>> {
+    let n = scene.images.len().max(1);
+    scene
+        .images
+        .iter()
+        .enumerate()
+        .map(|(k, image)| {
+            report("decoding photos", k as f32 / n as f32);
+            let pixels = image.image.pixels().ok()?;
+            let width = 160.min(pixels.width()).max(1);
+            let height = (pixels.height() * width / pixels.width().max(1)).max(1);
+            Some(image::imageops::thumbnail(&*pixels, width, height))
+        })
+        .collect()
+}

@@ -1,0 +1,176 @@
+//! The Propagate panel: growth thresholds, the run / pause / cancel buttons, live wave
+//! counts while the worker grows the labels, and afterwards seed 002's Table 2 (points
+//! labelled from the images vs after growing, per class).
+
+use std::time::Duration;
+
+use crate::algo::growing::GrowingParams;
+use crate::algo::propagate::PropagateParams;
+use crate::algo::summary::PropagationSummary;
+use crate::model::LabelSet;
+
+use super::jobs::propagation::PropagationJob;
+
+/// The growth settings the user can change (seed 002's three criteria and the radius).
+#[derive(Clone, Debug, PartialEq)]
+pub struct GrowthControls {
+    /// Search radius in GSDs.
+    pub radius_gsd: f32,
+    /// Criterion 1, degrees.
+    pub normal_angle_deg: f32,
+    /// Criterion 2, degrees.
+    pub plane_angle_deg: f32,
+    /// Criterion 3, CIE76 ΔE.
+    pub delta_e: f32,
+    /// Shortest display time per wave, milliseconds.
+    pub wave_ms: u64,
+}
+
+impl Default for GrowthControls {
+    fn default() -> Self {
+        let g = GrowingParams::default();
+        Self {
+            radius_gsd: g.radius_gsd_factor,
+            normal_angle_deg: g.max_normal_angle_deg,
+            plane_angle_deg: g.max_plane_angle_deg,
+            delta_e: g.max_delta_e,
+            wave_ms: 40,
+        }
+    }
+}
+
+impl GrowthControls {
+    /// The propagation parameters for a scene of GSD `gsd_m`.
+    pub fn params(&self, gsd_m: f64) -> PropagateParams {
+        let mut params = PropagateParams::default();
+        params.growing.gsd_m = gsd_m as f32;
+        params.growing.radius_gsd_factor = self.radius_gsd;
+        params.growing.max_normal_angle_deg = self.normal_angle_deg;
+        params.growing.max_plane_angle_deg = self.plane_angle_deg;
+        params.growing.max_delta_e = self.delta_e;
+        params
+    }
+
+    /// The minimum time each wave stays on screen.
+    pub fn min_wave(&self) -> Duration {
+        Duration::from_millis(self.wave_ms)
+    }
+}
+
+/// What the panel shows and runs.
+#[derive(Default)]
+pub struct PropagatePanel {
+    /// Thresholds.
+    pub controls: GrowthControls,
+    /// The running job.
+    pub job: Option<PropagationJob>,
+    /// The last wave seen.
+    pub wave: usize,
+    /// Class counts after the last wave.
+    pub counts: Vec<(u16, usize)>,
+    /// The last finished run's Table 2.
+    pub summary: Option<PropagationSummary>,
+    /// The last failure.
+    pub error: Option<String>,
+}
+
+/// What the user pressed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PanelAction {
+    /// Start (or re-run) propagation.
+    Run,
+    /// Pause or resume.
+    TogglePause,
+    /// Stop after this wave.
+    Cancel,
+}
+
+impl PropagatePanel {
+    /// Whether a propagation is running.
+    pub fn running(&self) -> bool {
+        self.job.is_some()
+    }
+
+    /// Draws the panel; returns the button pressed.
+    pub fn ui(&mut self, ui: &mut egui::Ui, labels: &LabelSet, can_run: bool) -> Option<PanelAction> {
+        ui.heading("Propagate");
+        let mut action = None;
+        let c = &mut self.controls;
+        ui.add_enabled_ui(!self.job.is_some(), |ui| {
+            ui.add(egui::Slider::new(&mut c.radius_gsd, 1.0..=20.0).text("radius (× GSD)"));
+            ui.add(egui::Slider::new(&mut c.normal_angle_deg, 1.0..=90.0).text("normal angle (°)"));
+            ui.add(egui::Slider::new(&mut c.plane_angle_deg, 1.0..=90.0).text("plane angle (°)"));
+            ui.add(egui::Slider::new(&mut c.delta_e, 1.0..=60.0).text("colour ΔE"));
+            ui.add(egui::Slider::new(&mut c.wave_ms, 0..=500).text("ms per wave"));
+        });
+        ui.horizontal(|ui| match &self.job {
+            None => {
+                let run = ui
+                    .add_enabled(can_run, egui::Button::new("Propagate (G)"))
+                    .on_disabled_hover_text("accept a mask on a photo first");
+                if run.clicked() {
+                    action = Some(PanelAction::Run);
+                }
+            }
+            Some(job) => {
+                let label = if job.control.is_paused() { "Resume" } else { "Pause" };
+                if ui.button(label).clicked() {
+                    action = Some(PanelAction::TogglePause);
+                }
+                if ui.button("Cancel").clicked() {
+                    action = Some(PanelAction::Cancel);
+                }
+            }
+        });
+        if self.job.is_some() {
+            ui.label(format!("growing: wave {}", self.wave));
+            for (class, count) in &self.counts {
+                let name = labels.get(*class).map_or("?", |c| c.name.as_str());
+                ui.label(format!("  {name}: {count} points"));
+            }
+        }
+        if let Some(error) = &self.error {
+            ui.colored_label(egui::Color32::from_rgb(255, 120, 100), error);
+        }
+        if let Some(summary) = &self.summary {
+            ui.separator();
+            ui.label("Points per class (seed 002, Table 2)");
+            egui::Grid::new("summary").striped(true).show(ui, |ui| {
+                ui.strong("class");
+                ui.strong("from images");
+                ui.strong("after growing");
+                ui.end_row();
+                for row in &summary.rows {
+                    ui.label(&row.name);
+                    ui.label(row.from_images.to_string());
+                    ui.label(row.after_growing.to_string());
+                    ui.end_row();
+                }
+            });
+        }
+        action
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn controls_map_onto_the_growth_parameters() {
+        let controls = GrowthControls {
+            radius_gsd: 7.0,
+            normal_angle_deg: 15.0,
+            plane_angle_deg: 25.0,
+            delta_e: 9.0,
+            wave_ms: 0,
+        };
+        let p = controls.params(0.004);
+        assert_eq!(p.growing.gsd_m, 0.004);
+        assert_eq!(p.growing.radius_gsd_factor, 7.0);
+        assert_eq!(p.growing.max_normal_angle_deg, 15.0);
+        assert_eq!(p.growing.max_plane_angle_deg, 25.0);
+        assert_eq!(p.growing.max_delta_e, 9.0);
+        assert_eq!(GrowthControls::default().radius_gsd, 5.0);
+    }
+}

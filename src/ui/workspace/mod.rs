@@ -1,0 +1,401 @@
+//! The workspace: one opened scene with its photos, labels, tools and jobs, laid out as
+//! the image strip (left), the photo and the 3D view side by side (centre, resizable,
+//! either maximizable), the class palette, tools and Propagate panel (right) and the
+//! status bar (bottom).
+//!
+//! The editing logic lives in plain structs ([`Document`], [`UndoStack`],
+//! [`PromptSession`]); this module routes input to them and keeps the views in sync.
+
+mod edit;
+mod propagation;
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use super::document::Document;
+use super::image_strip::{self, Thumbnail};
+use super::image_view::overlay::{OverlayInput, compose};
+use super::image_view::{ImageView, ViewDecor};
+use super::jobs::loading::LoadedScene;
+use super::jobs::segment::{SegmentWorker, default_backend};
+use super::palette;
+use super::pixel_map::PixelMap;
+use super::prompt::PromptSession;
+use super::propagate_panel::PropagatePanel;
+use super::status_bar;
+use super::tools::ToolSettings;
+use super::undo::UndoStack;
+use super::view3d::View3d;
+use crate::model::labels::class_id;
+use crate::model::{PointLabels, Scene};
+
+/// Which pane fills the centre.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Maximized {
+    /// Both side by side.
+    None,
+    /// Only the photo.
+    Photo,
+    /// Only the 3D view.
+    View3d,
+}
+
+/// An opened scene and everything done to it.
+pub struct Workspace {
+    scene: Arc<Scene>,
+    /// Folder the scene came from.
+    pub scene_path: PathBuf,
+    gsd_m: f64,
+    doc: Document,
+    undo: UndoStack,
+    thumbnails: Vec<Thumbnail>,
+    current: usize,
+    view: ImageView,
+    pixel_map: Option<PixelMap>,
+    tools: ToolSettings,
+    active_class: u16,
+    prompt: Option<PromptSession>,
+    segment: Option<SegmentWorker>,
+    prepared: Option<usize>,
+    panel: PropagatePanel,
+    preview: Option<PointLabels>,
+    view3d: View3d,
+    overlay_dirty: bool,
+    hover_pixel_point: Option<u32>,
+    maximized: Maximized,
+    /// The last message for the status bar.
+    pub status: String,
+    /// Unsaved changes since the last save.
+    pub dirty: bool,
+    /// Where the project was last saved or loaded from.
+    pub project_path: Option<PathBuf>,
+}
+
+impl Workspace {
+    /// Opens a loaded scene on its first photo.
+    pub fn new(ctx: &egui::Context, loaded: LoadedScene) -> Self {
+        let LoadedScene {
+            scene,
+            thumbnails,
+            gsd_m,
+            path,
+        } = loaded;
+        let points = scene.cloud.as_ref().map_or(0, |c| c.len());
+        let thumbnails = scene
+            .images
+            .iter()
+            .zip(thumbnails)
+            .map(|(image, pixels)| Thumbnail {
+                name: image.stem().to_owned(),
+                pixels,
+                texture: None,
+            })
+            .collect();
+        let (backend, warning) = default_backend();
+        let wake = ctx.clone();
+        let segment = SegmentWorker::spawn(backend, move || wake.request_repaint()).ok();
+        let status = warning.unwrap_or_else(|| {
+            format!(
+                "opened {}: {} photos, {} points — left click a patch to prompt a mask",
+                scene.name,
+                scene.images.len(),
+                points
+            )
+        });
+        let mut ws = Self {
+            doc: Document::new(scene.images.len(), points),
+            view3d: View3d::new(&scene),
+            scene: Arc::new(scene),
+            scene_path: path,
+            gsd_m,
+            undo: UndoStack::default(),
+            thumbnails,
+            current: 0,
+            view: ImageView::default(),
+            pixel_map: None,
+            tools: ToolSettings::default(),
+            active_class: class_id::LICHEN,
+            prompt: None,
+            segment,
+            prepared: None,
+            panel: PropagatePanel::default(),
+            preview: None,
+            overlay_dirty: true,
+            hover_pixel_point: None,
+            maximized: Maximized::None,
+            status,
+            dirty: false,
+            project_path: None,
+        };
+        ws.select_image(ctx, 0);
+        ws
+    }
+
+    /// The scene.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// The labels being edited.
+    pub fn document(&self) -> &Document {
+        &self.doc
+    }
+
+    /// The photo on screen.
+    pub fn current_image(&self) -> usize {
+        self.current
+    }
+
+    /// The mask in progress, if any.
+    pub fn prompt(&self) -> Option<&PromptSession> {
+        self.prompt.as_ref()
+    }
+
+    /// The Propagate panel (running state, last summary).
+    pub fn propagation(&self) -> &PropagatePanel {
+        &self.panel
+    }
+
+    /// The class the next accepted mask gets.
+    pub fn active_class(&self) -> u16 {
+        self.active_class
+    }
+
+    /// Where image pixel `pixel` of the current photo was drawn in the last frame.
+    pub fn screen_pos_of_pixel(&self, pixel: [f32; 2]) -> Option<egui::Pos2> {
+        self.view.screen_pos(pixel)
+    }
+
+    /// Shows photo `index` (drops a mask in progress on another photo).
+    pub fn select_image(&mut self, ctx: &egui::Context, index: usize) {
+        let Some(image) = self.scene.images.get(index) else {
+            return;
+        };
+        self.current = index;
+        if self.prompt.as_ref().is_some_and(|p| p.image != index) {
+            self.prompt = None;
+        }
+        match image.image.pixels() {
+            Ok(pixels) => {
+                self.view.set_photo(ctx, &image.name, &pixels);
+                if let Some(worker) = self.segment.as_ref().filter(|w| w.backend == "SAM") {
+                    self.prepared = None;
+                    worker.send(super::jobs::segment::SegmentRequest::Prepare {
+                        image: index,
+                        pixels,
+                    });
+                } else {
+                    self.prepared = Some(index);
+                }
+            }
+            Err(e) => self.status = format!("{}: {e}", image.image.path().display()),
+        }
+        self.pixel_map = self
+            .scene
+            .cloud
+            .as_ref()
+            .map(|cloud| PixelMap::build(cloud, &image.camera, 3));
+        self.view3d.selected_image = Some(index);
+        self.overlay_dirty = true;
+    }
+
+    /// The labels the views show (the growing preview while propagating).
+    fn shown_labels(&self) -> &PointLabels {
+        self.preview.as_ref().unwrap_or(&self.doc.point_labels)
+    }
+
+    fn refresh_overlay(&mut self, ctx: &egui::Context) {
+        if !self.overlay_dirty {
+            return;
+        }
+        self.overlay_dirty = false;
+        let Some(image) = self.scene.images.get(self.current) else {
+            return;
+        };
+        let size = (image.camera.width, image.camera.height);
+        let classes = self
+            .doc
+            .annotations
+            .get(self.current)
+            .and_then(Option::as_ref)
+            .map(|a| &a.classes);
+        let working = self
+            .prompt
+            .as_ref()
+            .filter(|p| p.image == self.current)
+            .and_then(|p| p.mask.as_ref());
+        let rgba = compose(&OverlayInput {
+            size,
+            classes,
+            working,
+            working_class: self.active_class,
+            labels: &self.scene.labels,
+            opacity: self.tools.opacity,
+            show_labels: self.tools.show_masks,
+            points: self
+                .pixel_map
+                .as_ref()
+                .filter(|_| self.tools.show_points)
+                .map(|m| (m, self.shown_labels())),
+        });
+        self.view.set_overlay(ctx, &rgba);
+    }
+
+    /// Draws the workspace (inside the app's central area) and handles its input.
+    pub fn ui(&mut self, ui: &mut egui::Ui) {
+        let ctx = ui.ctx().clone();
+        self.poll_workers(&ctx);
+        self.handle_keys(&ctx);
+        let before = (self.tools.clone(), self.active_class);
+
+        egui::Panel::bottom("status").show(ui, |ui| {
+            let progress = self.panel.job.as_ref().map(|_| {
+                let waves = self.panel.wave as f32;
+                ("growing", 1.0 - 1.0 / (1.0 + 0.1 * waves))
+            });
+            let pending = self.prompt.as_ref().is_some_and(|p| p.pending.is_some());
+            let right = format!(
+                "segmenter: {}{}{}",
+                self.segment.as_ref().map_or("none", |s| s.backend),
+                if pending { " (working…)" } else { "" },
+                if self.dirty { " • unsaved" } else { "" }
+            );
+            status_bar::ui(ui, &self.status, progress, &right);
+        });
+        egui::Panel::left("strip")
+            .resizable(true)
+            .default_size(170.0)
+            .show(ui, |ui| {
+                let doc = &self.doc;
+                let labeled = |i: usize| doc.is_labeled(i);
+                if let Some(i) = image_strip::ui(ui, &mut self.thumbnails, self.current, &labeled) {
+                    self.select_image(&ctx, i);
+                }
+            });
+        egui::Panel::right("tools")
+            .resizable(true)
+            .default_size(270.0)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| self.side_panel(ui));
+            });
+        if (self.tools.clone(), self.active_class) != before {
+            self.overlay_dirty = true;
+        }
+        egui::CentralPanel::default().show(ui, |ui| self.centre(ui));
+    }
+
+    fn side_panel(&mut self, ui: &mut egui::Ui) {
+        palette::ui(ui, &self.scene.labels, &mut self.active_class);
+        ui.separator();
+        self.tools.ui(ui);
+        ui.horizontal_wrapped(|ui| {
+            let has_mask = self.prompt.as_ref().is_some_and(PromptSession::has_mask);
+            if ui
+                .add_enabled(has_mask, egui::Button::new("Accept (Enter)"))
+                .clicked()
+            {
+                self.accept();
+            }
+            if ui
+                .add_enabled(self.prompt.is_some(), egui::Button::new("Cancel (Esc)"))
+                .clicked()
+            {
+                self.cancel();
+            }
+            let many = self.prompt.as_ref().is_some_and(|p| p.candidates.len() > 1);
+            if ui.add_enabled(many, egui::Button::new("Next mask (Tab)")).clicked() {
+                self.cycle_mask();
+            }
+            if ui.add_enabled(has_mask, egui::Button::new("Fill holes (H)")).clicked() {
+                self.fill_holes();
+            }
+        });
+        ui.separator();
+        self.view3d.options_ui(ui);
+        ui.separator();
+        let can_run = self.scene.cloud.is_some()
+            && (0..self.scene.images.len()).any(|i| self.doc.is_labeled(i));
+        if let Some(action) = self.panel.ui(ui, &self.scene.labels, can_run) {
+            self.panel_action(ui.ctx(), action);
+        }
+    }
+
+    fn centre(&mut self, ui: &mut egui::Ui) {
+        let ctx = ui.ctx().clone();
+        ui.horizontal(|ui| {
+            for (mode, label) in [
+                (Maximized::None, "Side by side"),
+                (Maximized::Photo, "Photo only"),
+                (Maximized::View3d, "3D only"),
+            ] {
+                ui.selectable_value(&mut self.maximized, mode, label);
+            }
+            if let Some(image) = self.scene.images.get(self.current) {
+                ui.label(format!("{} ({}/{})", image.name, self.current + 1, self.scene.images.len()));
+            }
+        });
+        match self.maximized {
+            Maximized::Photo => self.photo_pane(ui),
+            Maximized::View3d => self.view3d_pane(ui),
+            Maximized::None => {
+                let half = ui.available_width() * 0.5;
+                egui::Panel::right("view3d_pane")
+                    .resizable(true)
+                    .default_size(half)
+                    .show(ui, |ui| self.view3d_pane(ui));
+                egui::CentralPanel::default().show(ui, |ui| self.photo_pane(ui));
+            }
+        }
+        self.refresh_overlay(&ctx);
+    }
+
+    fn photo_pane(&mut self, ui: &mut egui::Ui) {
+        let ctx = ui.ctx().clone();
+        self.refresh_overlay(&ctx);
+        let crosshair = self.view3d.hovered_point.and_then(|p| {
+            let cloud = self.scene.cloud.as_ref()?;
+            let camera = &self.scene.images.get(self.current)?.camera;
+            if p as usize >= cloud.len() {
+                return None;
+            }
+            camera
+                .project(&cloud.world_position(p as usize))
+                .map(|[u, v]| [u as f32, v as f32])
+        });
+        let message = if self.prepared != Some(self.current) {
+            Some("preparing image… (SAM encoder)".to_owned())
+        } else if self.prompt.as_ref().is_some_and(|p| p.pending.is_some()) {
+            Some("segmenting…".to_owned())
+        } else {
+            None
+        };
+        let (points, bbox) = self
+            .prompt
+            .as_ref()
+            .map_or((&[][..], None), |p| (&p.points[..], p.bbox));
+        let decor = ViewDecor {
+            tools: &self.tools,
+            points,
+            bbox,
+            crosshair,
+            message,
+        };
+        let (events, hover) = self.view.show(ui, &decor);
+        self.hover_pixel_point = hover.and_then(|[x, y]| self.pixel_map.as_ref()?.point_at(x, y));
+        for event in events {
+            self.apply_view_event(event);
+        }
+    }
+
+    fn view3d_pane(&mut self, ui: &mut egui::Ui) {
+        let labels = self.preview.as_ref().unwrap_or(&self.doc.point_labels);
+        let out = self.view3d.show(ui, &self.scene, labels, self.hover_pixel_point);
+        if let Some(image) = out.clicked_camera {
+            let ctx = ui.ctx().clone();
+            self.select_image(&ctx, image);
+        }
+        if let Some((indices, clear)) = out.lasso {
+            self.relabel_points(&indices, clear);
+        }
+    }
+}

@@ -1,0 +1,76 @@
+//! The harness, the tiny demo scene and the one place snapshot tolerances live.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use ashlar::demo::DemoParams;
+use ashlar::ui::{AppOptions, AshlarApp};
+use egui_kittest::{Harness, SnapshotOptions};
+
+/// Window size of every test (small snapshots).
+pub const SIZE: [f32; 2] = [1024.0, 640.0];
+
+/// A fresh temp folder for this test process and `name`.
+pub fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("ashlar-app-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The tiny demo scene the tests open (fast in debug builds on two cores).
+pub fn tiny_demo(out: PathBuf) -> DemoParams {
+    DemoParams {
+        out,
+        points: 30_000,
+        images: 4,
+        width: 480,
+        height: 360,
+        seed: 1,
+    }
+}
+
+/// App options with no settings file and the tiny demo behind "Open the demo scene".
+pub fn options(demo_dir: Option<PathBuf>) -> AppOptions {
+    AppOptions {
+        open: None,
+        demo: tiny_demo(demo_dir.unwrap_or_else(|| temp_dir("unused").join("demo"))),
+        settings_path: None,
+    }
+}
+
+/// The real app in a kittest harness on wgpu.
+pub fn harness(options: AppOptions) -> Harness<'static, AshlarApp> {
+    Harness::builder()
+        .with_size(SIZE)
+        .wgpu()
+        .build_eframe(move |cc| AshlarApp::new(cc, options))
+}
+
+/// Steps the app until `done` holds (background work runs on real threads), or panics
+/// after `timeout`.
+pub fn run_until(
+    harness: &mut Harness<'static, AshlarApp>,
+    what: &str,
+    timeout: Duration,
+    done: impl Fn(&AshlarApp) -> bool,
+) {
+    let start = Instant::now();
+    while !done(harness.state()) {
+        assert!(start.elapsed() < timeout, "timed out waiting for {what}");
+        harness.step();
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    harness.run_steps(4);
+}
+
+/// Compares a snapshot under `tests/snapshots/app/`. The tolerance lives only here:
+/// lavapipe is deterministic, so the default per-pixel threshold holds and a handful of
+/// pixels may differ (text anti-aliasing across Mesa versions).
+pub fn snapshot(harness: &mut Harness<'static, AshlarApp>, name: &str) {
+    let options = SnapshotOptions::new()
+        .output_path("tests/snapshots/app")
+        .threshold(0.6)
+        .max_failed_pixels(8);
+    harness.snapshot_options(name, &options);
+}
