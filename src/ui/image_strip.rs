@@ -32,7 +32,11 @@ pub fn ui(
                 ));
             }
             let done = labeled(i);
-            let title = format!("{} {}", if done { "✔" } else { " " }, thumb.name);
+            let title = if done {
+                format!("{} (labeled)", thumb.name)
+            } else {
+                thumb.name.clone()
+            };
             let selected = i == current;
             let frame = egui::Frame::new()
                 .inner_margin(4.0)
