@@ -44,8 +44,14 @@ impl Default for AppOptions {
 
 /// Which screen is up.
 enum Screen {
-    Start { error: Option<String> },
-    Loading { job: LoadJob, stage: String, fraction: f32 },
+    Start {
+        error: Option<String>,
+    },
+    Loading {
+        job: LoadJob,
+        stage: String,
+        fraction: f32,
+    },
     Workspace(Box<Workspace>),
 }
 
@@ -174,10 +180,10 @@ impl AshlarApp {
     }
 
     fn save_settings(&self) {
-        if let Some(path) = &self.options.settings_path {
-            if let Err(e) = self.settings.save(path) {
-                eprintln!("warning: could not save settings: {e}");
-            }
+        if let Some(path) = &self.options.settings_path
+            && let Err(e) = self.settings.save(path)
+        {
+            eprintln!("warning: could not save settings: {e}");
         }
     }
 
@@ -270,7 +276,9 @@ impl eframe::App for AshlarApp {
         let ctx = ui.ctx().clone();
         self.poll_loading(&ctx);
         self.global_keys(&ctx);
-        if let Some(path) = ctx.input(|i| i.raw.dropped_files.first().map(|f| f.path().to_path_buf())) {
+        if let Some(path) =
+            ctx.input(|i| i.raw.dropped_files.first().map(|f| f.path().to_path_buf()))
+        {
             self.options.open = Some(OpenRequest::Scene(path));
         }
         if let Some(request) = self.options.open.take() {
@@ -285,12 +293,18 @@ impl eframe::App for AshlarApp {
                     choice = start_screen::ui(ui, &recent, error.as_deref());
                 });
             }
-            Screen::Loading { stage, fraction, .. } => {
+            Screen::Loading {
+                stage, fraction, ..
+            } => {
                 egui::CentralPanel::default().show(ui, |ui| {
                     ui.vertical_centered(|ui| {
                         ui.add_space(ui.available_height() * 0.35);
                         ui.heading("Opening…");
-                        ui.add(egui::ProgressBar::new(*fraction).desired_width(360.0).text(stage.as_str()));
+                        ui.add(
+                            egui::ProgressBar::new(*fraction)
+                                .desired_width(360.0)
+                                .text(stage.as_str()),
+                        );
                         ui.spinner();
                     });
                 });

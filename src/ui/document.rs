@@ -31,7 +31,8 @@ impl ImageAnnotation {
     /// The instance layer, created (all zero) on first use.
     pub fn instances_mut(&mut self) -> &mut LabelImage {
         let (w, h) = (self.classes.width, self.classes.height);
-        self.instances.get_or_insert_with(|| LabelImage::empty(w, h))
+        self.instances
+            .get_or_insert_with(|| LabelImage::empty(w, h))
     }
 
     /// Whether any pixel carries a class.
@@ -73,8 +74,7 @@ impl Document {
         };
         let annotation =
             slot.get_or_insert_with(|| ImageAnnotation::empty(mask.width(), mask.height()));
-        if annotation.classes.width != mask.width() || annotation.classes.height != mask.height()
-        {
+        if annotation.classes.width != mask.width() || annotation.classes.height != mask.height() {
             return edit;
         }
         let inside = mask.as_slice();

@@ -51,7 +51,10 @@ pub fn ui(
                     if let Some(texture) = &thumb.texture {
                         let size = texture.size_vec2();
                         let w = ui.available_width().min(150.0);
-                        ui.add(egui::Image::new((texture.id(), size * (w / size.x.max(1.0)))));
+                        ui.add(egui::Image::new((
+                            texture.id(),
+                            size * (w / size.x.max(1.0)),
+                        )));
                     }
                     let text = egui::RichText::new(title).color(if done {
                         Color32::from_rgb(120, 220, 120)

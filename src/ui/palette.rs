@@ -12,7 +12,11 @@ pub fn ui(ui: &mut egui::Ui, labels: &LabelSet, active: &mut u16) -> bool {
             "·".to_owned()
         } else {
             number += 1;
-            if number <= 9 { number.to_string() } else { " ".into() }
+            if number <= 9 {
+                number.to_string()
+            } else {
+                " ".into()
+            }
         };
         ui.horizontal(|ui| {
             let (rect, _) = ui.allocate_exact_size(egui::vec2(14.0, 14.0), egui::Sense::hover());

@@ -188,7 +188,10 @@ mod tests {
     #[test]
     fn stale_answers_are_dropped_and_cycle_walks_the_candidates() {
         let mut s = PromptSession::new(0, (10, 10));
-        assert!(s.click(2.0, 2.0, false).is_none(), "a negative click alone asks nothing");
+        assert!(
+            s.click(2.0, 2.0, false).is_none(),
+            "a negative click alone asks nothing"
+        );
         let (first, prompt) = s.click(3.0, 3.0, true).unwrap();
         assert!(prompt.multimask);
         assert_eq!(prompt.points.len(), 2);
@@ -211,7 +214,10 @@ mod tests {
         let painted = s.mask.clone().unwrap();
         // Radius 2 around (5.5, 5.5): the pixel centres within 2 px form a 13-pixel disk.
         assert_eq!(painted.area(), 13);
-        s.lasso(&[[10.0, 0.0], [20.0, 0.0], [20.0, 10.0], [10.0, 10.0]], true);
+        s.lasso(
+            &[[10.0, 0.0], [20.0, 0.0], [20.0, 10.0], [10.0, 10.0]],
+            true,
+        );
         assert_eq!(s.mask.as_ref().unwrap().area(), 13 + 100);
         s.stroke(&[[15.5, 5.5]], 0.5, false);
         assert_eq!(s.mask.as_ref().unwrap().area(), 13 + 99);

@@ -92,11 +92,16 @@ impl PropagatePanel {
     }
 
     /// Draws the panel; returns the button pressed.
-    pub fn ui(&mut self, ui: &mut egui::Ui, labels: &LabelSet, can_run: bool) -> Option<PanelAction> {
+    pub fn ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        labels: &LabelSet,
+        can_run: bool,
+    ) -> Option<PanelAction> {
         ui.heading("Propagate");
         let mut action = None;
         let c = &mut self.controls;
-        ui.add_enabled_ui(!self.job.is_some(), |ui| {
+        ui.add_enabled_ui(self.job.is_none(), |ui| {
             ui.add(egui::Slider::new(&mut c.radius_gsd, 1.0..=20.0).text("radius (× GSD)"));
             ui.add(egui::Slider::new(&mut c.normal_angle_deg, 1.0..=90.0).text("normal angle (°)"));
             ui.add(egui::Slider::new(&mut c.plane_angle_deg, 1.0..=90.0).text("plane angle (°)"));
@@ -113,7 +118,11 @@ impl PropagatePanel {
                 }
             }
             Some(job) => {
-                let label = if job.control.is_paused() { "Resume" } else { "Pause" };
+                let label = if job.control.is_paused() {
+                    "Resume"
+                } else {
+                    "Pause"
+                };
                 if ui.button(label).clicked() {
                     action = Some(PanelAction::TogglePause);
                 }

@@ -86,7 +86,10 @@ mod tests {
             .join("settings.json");
         s.save(&path).unwrap();
         assert_eq!(Settings::load(&path), s);
-        assert_eq!(Settings::load(Path::new("/nonexistent/x.json")).ui_scale, 1.0);
+        assert_eq!(
+            Settings::load(Path::new("/nonexistent/x.json")).ui_scale,
+            1.0
+        );
         let _ = std::fs::remove_dir_all(path.parent().unwrap());
     }
 }

@@ -96,30 +96,126 @@ const fn cmd_shift(k: Key) -> KeyboardShortcut {
 /// The table, in the order the overlay lists it. Shortcuts with more modifiers come
 /// before those with fewer on the same key (egui ignores extra Shift when matching).
 pub const SHORTCUTS: &[Shortcut] = &[
-    Shortcut { action: Action::Redo, keys: &[cmd_shift(Key::Z), cmd(Key::Y)], help: "redo" },
-    Shortcut { action: Action::Undo, keys: &[cmd(Key::Z)], help: "undo (inside a mask: step back)" },
-    Shortcut { action: Action::SaveAs, keys: &[cmd_shift(Key::S)], help: "save the project as…" },
-    Shortcut { action: Action::Save, keys: &[cmd(Key::S)], help: "save the project" },
-    Shortcut { action: Action::Open, keys: &[cmd(Key::O)], help: "open a scene or project" },
-    Shortcut { action: Action::NextImage, keys: &[key(Key::D), key(Key::PageDown)], help: "next photo" },
-    Shortcut { action: Action::PreviousImage, keys: &[key(Key::A), key(Key::PageUp)], help: "previous photo" },
-    Shortcut { action: Action::ToolPoints, keys: &[key(Key::P)], help: "point prompts: left click object, right click background" },
-    Shortcut { action: Action::ToolBox, keys: &[key(Key::B)], help: "box prompt: drag a box" },
-    Shortcut { action: Action::ToolBrush, keys: &[key(Key::R)], help: "brush: paint into the mask" },
-    Shortcut { action: Action::ToolEraser, keys: &[key(Key::E)], help: "eraser: paint out of the mask" },
-    Shortcut { action: Action::ToolLasso, keys: &[key(Key::L)], help: "lasso: click vertices, double click closes (Shift cuts)" },
-    Shortcut { action: Action::ToolPan, keys: &[key(Key::V)], help: "pan and zoom only" },
-    Shortcut { action: Action::CycleMask, keys: &[key(Key::Tab)], help: "next candidate mask" },
-    Shortcut { action: Action::FillHoles, keys: &[key(Key::H)], help: "fill holes in the mask" },
-    Shortcut { action: Action::BrushSmaller, keys: &[key(Key::OpenBracket)], help: "smaller brush" },
-    Shortcut { action: Action::BrushLarger, keys: &[key(Key::CloseBracket)], help: "larger brush" },
-    Shortcut { action: Action::Accept, keys: &[key(Key::Enter)], help: "accept the mask as the active class" },
-    Shortcut { action: Action::Cancel, keys: &[key(Key::Escape)], help: "cancel the mask" },
-    Shortcut { action: Action::Propagate, keys: &[key(Key::G)], help: "propagate labels into 3D and grow" },
-    Shortcut { action: Action::ToggleMasks, keys: &[key(Key::M)], help: "show / hide masks" },
-    Shortcut { action: Action::TogglePoints, keys: &[key(Key::O)], help: "show / hide projected cloud points" },
-    Shortcut { action: Action::FrameScene, keys: &[key(Key::F)], help: "3D view: frame the whole scene" },
-    Shortcut { action: Action::Help, keys: &[key(Key::F1), key(Key::Questionmark)], help: "show / hide this list" },
+    Shortcut {
+        action: Action::Redo,
+        keys: &[cmd_shift(Key::Z), cmd(Key::Y)],
+        help: "redo",
+    },
+    Shortcut {
+        action: Action::Undo,
+        keys: &[cmd(Key::Z)],
+        help: "undo (inside a mask: step back)",
+    },
+    Shortcut {
+        action: Action::SaveAs,
+        keys: &[cmd_shift(Key::S)],
+        help: "save the project as…",
+    },
+    Shortcut {
+        action: Action::Save,
+        keys: &[cmd(Key::S)],
+        help: "save the project",
+    },
+    Shortcut {
+        action: Action::Open,
+        keys: &[cmd(Key::O)],
+        help: "open a scene or project",
+    },
+    Shortcut {
+        action: Action::NextImage,
+        keys: &[key(Key::D), key(Key::PageDown)],
+        help: "next photo",
+    },
+    Shortcut {
+        action: Action::PreviousImage,
+        keys: &[key(Key::A), key(Key::PageUp)],
+        help: "previous photo",
+    },
+    Shortcut {
+        action: Action::ToolPoints,
+        keys: &[key(Key::P)],
+        help: "point prompts: left click object, right click background",
+    },
+    Shortcut {
+        action: Action::ToolBox,
+        keys: &[key(Key::B)],
+        help: "box prompt: drag a box",
+    },
+    Shortcut {
+        action: Action::ToolBrush,
+        keys: &[key(Key::R)],
+        help: "brush: paint into the mask",
+    },
+    Shortcut {
+        action: Action::ToolEraser,
+        keys: &[key(Key::E)],
+        help: "eraser: paint out of the mask",
+    },
+    Shortcut {
+        action: Action::ToolLasso,
+        keys: &[key(Key::L)],
+        help: "lasso: click vertices, double click closes (Shift cuts)",
+    },
+    Shortcut {
+        action: Action::ToolPan,
+        keys: &[key(Key::V)],
+        help: "pan and zoom only",
+    },
+    Shortcut {
+        action: Action::CycleMask,
+        keys: &[key(Key::Tab)],
+        help: "next candidate mask",
+    },
+    Shortcut {
+        action: Action::FillHoles,
+        keys: &[key(Key::H)],
+        help: "fill holes in the mask",
+    },
+    Shortcut {
+        action: Action::BrushSmaller,
+        keys: &[key(Key::OpenBracket)],
+        help: "smaller brush",
+    },
+    Shortcut {
+        action: Action::BrushLarger,
+        keys: &[key(Key::CloseBracket)],
+        help: "larger brush",
+    },
+    Shortcut {
+        action: Action::Accept,
+        keys: &[key(Key::Enter)],
+        help: "accept the mask as the active class",
+    },
+    Shortcut {
+        action: Action::Cancel,
+        keys: &[key(Key::Escape)],
+        help: "cancel the mask",
+    },
+    Shortcut {
+        action: Action::Propagate,
+        keys: &[key(Key::G)],
+        help: "propagate labels into 3D and grow",
+    },
+    Shortcut {
+        action: Action::ToggleMasks,
+        keys: &[key(Key::M)],
+        help: "show / hide masks",
+    },
+    Shortcut {
+        action: Action::TogglePoints,
+        keys: &[key(Key::O)],
+        help: "show / hide projected cloud points",
+    },
+    Shortcut {
+        action: Action::FrameScene,
+        keys: &[key(Key::F)],
+        help: "3D view: frame the whole scene",
+    },
+    Shortcut {
+        action: Action::Help,
+        keys: &[key(Key::F1), key(Key::Questionmark)],
+        help: "show / hide this list",
+    },
 ];
 
 /// Keys of the classes 1–9 (pick the n-th class of the palette after "unlabeled").

@@ -22,13 +22,18 @@ pub fn ui(ui: &mut egui::Ui, recent: &[PathBuf], error: Option<&str>) -> Option<
         ui.label("Annotate photos, watch the labels spread through the point cloud.");
         ui.add_space(24.0);
         if ui
-            .add(egui::Button::new(egui::RichText::new("Open the demo scene").size(18.0)))
+            .add(egui::Button::new(
+                egui::RichText::new("Open the demo scene").size(18.0),
+            ))
             .clicked()
         {
             choice = Some(StartChoice::Demo);
         }
         ui.add_space(8.0);
-        if ui.button("Open a scene or project folder… (Ctrl+O)").clicked() {
+        if ui
+            .button("Open a scene or project folder… (Ctrl+O)")
+            .clicked()
+        {
             choice = Some(StartChoice::Browse);
         }
         ui.label(

@@ -1,6 +1,8 @@
 //! The desktop app driven through egui_kittest with the wgpu renderer (lavapipe on CI):
 //! the real `AshlarApp`, real clicks and keys, snapshots of the main states.
 
+#![allow(clippy::unwrap_used)]
+
 mod support;
 mod workflow;
 

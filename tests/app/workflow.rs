@@ -26,10 +26,7 @@ fn deepest_lichen_pixel(truth: &Mask) -> Option<([f32; 2], Mask, usize)> {
         comps.labels[(y * truth.width() + x) as usize] == largest
     });
     let depth = squared_distance_to_outside(&patch);
-    let (best, d) = depth
-        .iter()
-        .enumerate()
-        .max_by(|a, b| a.1.total_cmp(b.1))?;
+    let (best, d) = depth.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1))?;
     let w = truth.width() as usize;
     let pixel = [(best % w) as f32 + 0.5, (best / w) as f32 + 0.5];
     Some((pixel, patch, *d as usize))
@@ -54,45 +51,94 @@ fn prompt_accept_propagate_and_undo_on_the_demo_scene() {
     let mut harness = support::harness(support::options(Some(demo_dir.clone())));
     harness.run();
     harness.get_by_label("Open the demo scene").click();
-    run_until(&mut harness, "the demo scene", Duration::from_secs(300), |app| {
-        app.workspace().is_some()
-    });
+    run_until(
+        &mut harness,
+        "the demo scene",
+        Duration::from_secs(300),
+        |app| app.workspace().is_some(),
+    );
     let (images, points) = {
         let ws = harness.state().workspace().unwrap();
-        (ws.scene().images.len(), ws.scene().cloud.as_ref().unwrap().len())
+        (
+            ws.scene().images.len(),
+            ws.scene().cloud.as_ref().unwrap().len(),
+        )
     };
     assert_eq!((images, points), (4, 30_000));
     support::snapshot(&mut harness, "demo_loaded");
 
     // Pick the photo whose largest lichen patch is deepest (easiest to click inside).
-    let stems: Vec<String> = harness.state().workspace().unwrap().scene().images.iter().map(|i| i.stem().to_owned()).collect();
+    let stems: Vec<String> = harness
+        .state()
+        .workspace()
+        .unwrap()
+        .scene()
+        .images
+        .iter()
+        .map(|i| i.stem().to_owned())
+        .collect();
     let (image, (pixel, patch, _)) = stems
         .iter()
         .enumerate()
         .filter_map(|(k, stem)| {
-            let truth = read_mask_png(&demo_dir.join(format!("gt/masks/{stem}.png")), Some(class_id::LICHEN)).ok()?;
+            let truth = read_mask_png(
+                &demo_dir.join(format!("gt/masks/{stem}.png")),
+                Some(class_id::LICHEN),
+            )
+            .ok()?;
             deepest_lichen_pixel(&truth).map(|found| (k, found))
         })
         .max_by_key(|(_, (_, _, depth))| *depth)
         .expect("the demo has lichen patches");
-    harness.get_by_label(&format!("photo {}", stems[image])).click();
+    harness
+        .get_by_label(&format!("photo {}", stems[image]))
+        .click();
     harness.run_steps(4);
     assert_eq!(harness.state().workspace().unwrap().current_image(), image);
 
     // Lichen is the default class; key 2 selects it explicitly (the palette's second class).
     harness.key_press(egui::Key::Num2);
     harness.run_steps(2);
-    assert_eq!(harness.state().workspace().unwrap().active_class(), class_id::LICHEN);
+    assert_eq!(
+        harness.state().workspace().unwrap().active_class(),
+        class_id::LICHEN
+    );
 
-    let pos = harness.state().workspace().unwrap().screen_pos_of_pixel(pixel).unwrap();
+    let pos = harness
+        .state()
+        .workspace()
+        .unwrap()
+        .screen_pos_of_pixel(pixel)
+        .unwrap();
     click(&harness, pos);
-    run_until(&mut harness, "the prompt mask", Duration::from_secs(60), |app| {
-        app.workspace().and_then(|w| w.prompt()).is_some_and(|p| p.pending.is_none() && p.has_mask())
-    });
-    let mask = harness.state().workspace().unwrap().prompt().unwrap().mask.clone().unwrap();
-    assert!(mask.get(pixel[0] as i64, pixel[1] as i64), "the mask covers the clicked pixel");
+    run_until(
+        &mut harness,
+        "the prompt mask",
+        Duration::from_secs(60),
+        |app| {
+            app.workspace()
+                .and_then(|w| w.prompt())
+                .is_some_and(|p| p.pending.is_none() && p.has_mask())
+        },
+    );
+    let mask = harness
+        .state()
+        .workspace()
+        .unwrap()
+        .prompt()
+        .unwrap()
+        .mask
+        .clone()
+        .unwrap();
+    assert!(
+        mask.get(pixel[0] as i64, pixel[1] as i64),
+        "the mask covers the clicked pixel"
+    );
     let iou = mask.iou(&patch);
-    assert!(iou > 0.3, "prompt mask IoU with the true lichen patch: {iou}");
+    assert!(
+        iou > 0.3,
+        "prompt mask IoU with the true lichen patch: {iou}"
+    );
     support::snapshot(&mut harness, "prompt_mask");
 
     harness.key_press(egui::Key::Enter);
@@ -101,31 +147,55 @@ fn prompt_accept_propagate_and_undo_on_the_demo_scene() {
     {
         let doc = harness.state().workspace().unwrap().document();
         let labels = &doc.annotations[image].as_ref().unwrap().classes;
-        let lichen = labels.values.iter().filter(|&&v| v == class_id::LICHEN).count();
-        assert_eq!(lichen, mask.area(), "accept writes exactly the mask as lichen");
+        let lichen = labels
+            .values
+            .iter()
+            .filter(|&&v| v == class_id::LICHEN)
+            .count();
+        assert_eq!(
+            lichen,
+            mask.area(),
+            "accept writes exactly the mask as lichen"
+        );
         assert!(doc.point_labels.class.iter().all(|&c| c == 0));
     }
 
     harness.key_press(egui::Key::G);
     harness.run_steps(2);
     assert!(harness.state().workspace().unwrap().propagation().running());
-    run_until(&mut harness, "propagation", Duration::from_secs(300), |app| {
-        app.workspace().is_some_and(|w| !w.propagation().running())
-    });
+    run_until(
+        &mut harness,
+        "propagation",
+        Duration::from_secs(300),
+        |app| app.workspace().is_some_and(|w| !w.propagation().running()),
+    );
     let ws = harness.state().workspace().unwrap();
     assert_eq!(ws.propagation().error, None);
     let summary = ws.propagation().summary.clone().unwrap();
-    let lichen = summary.rows.iter().find(|r| r.class == class_id::LICHEN).unwrap();
+    let lichen = summary
+        .rows
+        .iter()
+        .find(|r| r.class == class_id::LICHEN)
+        .unwrap();
     assert!(lichen.from_images > 0, "{summary:?}");
     assert!(lichen.after_growing >= lichen.from_images, "{summary:?}");
-    let labelled = ws.document().point_labels.class.iter().filter(|&&c| c == class_id::LICHEN).count();
+    let labelled = ws
+        .document()
+        .point_labels
+        .class
+        .iter()
+        .filter(|&&c| c == class_id::LICHEN)
+        .count();
     assert_eq!(labelled, lichen.after_growing);
     support::snapshot(&mut harness, "propagated");
 
     // Undo the propagation: the point labels are exactly the ones before it.
     harness.key_press_modifiers(Modifiers::COMMAND, egui::Key::Z);
     harness.run_steps(2);
-    assert_eq!(harness.state().workspace().unwrap().document(), &before_propagation);
+    assert_eq!(
+        harness.state().workspace().unwrap().document(),
+        &before_propagation
+    );
     // Undo the accept: the photo is unlabeled again; redo brings it back.
     harness.key_press_modifiers(Modifiers::COMMAND, egui::Key::Z);
     harness.run_steps(2);
@@ -134,6 +204,9 @@ fn prompt_accept_propagate_and_undo_on_the_demo_scene() {
     assert_eq!(doc.point_labels, PointLabels::unlabeled(points));
     harness.key_press_modifiers(Modifiers::COMMAND | Modifiers::SHIFT, egui::Key::Z);
     harness.run_steps(2);
-    assert_eq!(harness.state().workspace().unwrap().document(), &before_propagation);
+    assert_eq!(
+        harness.state().workspace().unwrap().document(),
+        &before_propagation
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -7,8 +7,8 @@ pub mod transform;
 
 use egui::{Color32, PointerButton, Pos2, Rect, Sense, Stroke, TextureHandle, Vec2};
 
-use crate::algo::segment::PromptPoint;
 use crate::algo::segment::BoxPrompt;
+use crate::algo::segment::PromptPoint;
 
 use super::tools::{Tool, ToolSettings};
 pub use transform::ViewTransform;
@@ -191,19 +191,18 @@ impl ImageView {
                 if response.drag_started_by(PointerButton::Primary) {
                     self.drag_from = pointer.map(to_image);
                 }
-                if response.drag_stopped_by(PointerButton::Primary) {
-                    if let (Some(a), Some(p)) = (self.drag_from.take(), pointer) {
-                        events.push(ViewEvent::Box(a, to_image(p)));
-                    }
+                if response.drag_stopped_by(PointerButton::Primary)
+                    && let (Some(a), Some(p)) = (self.drag_from.take(), pointer)
+                {
+                    events.push(ViewEvent::Box(a, to_image(p)));
                 }
             }
             Tool::Brush | Tool::Eraser => {
-                if let Some(p) = pointer {
-                    if response.dragged_by(PointerButton::Primary)
-                        || response.clicked_by(PointerButton::Primary)
-                    {
-                        self.stroke.push(to_image(p));
-                    }
+                if let Some(p) = pointer
+                    && (response.dragged_by(PointerButton::Primary)
+                        || response.clicked_by(PointerButton::Primary))
+                {
+                    self.stroke.push(to_image(p));
                 }
                 if (response.drag_stopped_by(PointerButton::Primary)
                     || response.clicked_by(PointerButton::Primary))
@@ -241,9 +240,9 @@ impl ImageView {
             painter.image(overlay.id(), image_rect, uv, Color32::WHITE);
         }
         self.paint_decor(&painter, &t, decor, hover_screen);
-        let hover_pixel = hover_screen.map(to_image).filter(|[x, y]| {
-            *x >= 0.0 && *y >= 0.0 && *x < self.size.x && *y < self.size.y
-        });
+        let hover_pixel = hover_screen
+            .map(to_image)
+            .filter(|[x, y]| *x >= 0.0 && *y >= 0.0 && *x < self.size.x && *y < self.size.y);
         (events, hover_pixel)
     }
 
@@ -309,8 +308,14 @@ impl ImageView {
         if let Some(c) = decor.crosshair {
             let c = screen(c);
             let s = Stroke::new(1.5, Color32::from_rgb(255, 80, 255));
-            painter.line_segment([Pos2::new(rect.left(), c.y), Pos2::new(rect.right(), c.y)], s);
-            painter.line_segment([Pos2::new(c.x, rect.top()), Pos2::new(c.x, rect.bottom())], s);
+            painter.line_segment(
+                [Pos2::new(rect.left(), c.y), Pos2::new(rect.right(), c.y)],
+                s,
+            );
+            painter.line_segment(
+                [Pos2::new(c.x, rect.top()), Pos2::new(c.x, rect.bottom())],
+                s,
+            );
             painter.circle_stroke(c, 8.0, s);
         }
         if let Some(message) = &decor.message {

@@ -34,48 +34,53 @@ pub fn compose(input: &OverlayInput<'_>) -> Vec<u8> {
     let mut rgba = vec![0u8; 4 * w * h];
     let colour = |id: u16| input.labels.get(id).map_or([255, 255, 255], |c| c.color);
     let alpha = (input.opacity.clamp(0.0, 1.0) * 255.0).round() as u8;
-    if let Some(classes) = input.classes.filter(|_| input.show_labels) {
-        if classes.values.len() == w * h {
-            for (px, &id) in rgba.chunks_exact_mut(4).zip(&classes.values) {
-                if id != 0 {
-                    let c = colour(id);
-                    px.copy_from_slice(&[c[0], c[1], c[2], alpha]);
-                }
+    if let Some(classes) = input.classes.filter(|_| input.show_labels)
+        && classes.values.len() == w * h
+    {
+        for (px, &id) in rgba.chunks_exact_mut(4).zip(&classes.values) {
+            if id != 0 {
+                let c = colour(id);
+                px.copy_from_slice(&[c[0], c[1], c[2], alpha]);
             }
         }
     }
-    if let Some(mask) = input.working {
-        if mask.width() as usize == w && mask.height() as usize == h {
-            let c = colour(input.working_class);
-            let m = mask.as_slice();
-            for y in 0..h {
-                for x in 0..w {
-                    let i = y * w + x;
-                    if m[i] == 0 {
-                        continue;
-                    }
-                    let rim = x == 0
-                        || y == 0
-                        || x + 1 == w
-                        || y + 1 == h
-                        || m[i - 1] == 0
-                        || m[i + 1] == 0
-                        || m[i - w] == 0
-                        || m[i + w] == 0;
-                    let px = if rim {
-                        [255, 255, 255, 255]
-                    } else {
-                        [c[0], c[1], c[2], 170]
-                    };
-                    rgba[4 * i..4 * i + 4].copy_from_slice(&px);
+    if let Some(mask) = input.working
+        && mask.width() as usize == w
+        && mask.height() as usize == h
+    {
+        let c = colour(input.working_class);
+        let m = mask.as_slice();
+        for y in 0..h {
+            for x in 0..w {
+                let i = y * w + x;
+                if m[i] == 0 {
+                    continue;
                 }
+                let rim = x == 0
+                    || y == 0
+                    || x + 1 == w
+                    || y + 1 == h
+                    || m[i - 1] == 0
+                    || m[i + 1] == 0
+                    || m[i - w] == 0
+                    || m[i + w] == 0;
+                let px = if rim {
+                    [255, 255, 255, 255]
+                } else {
+                    [c[0], c[1], c[2], 170]
+                };
+                rgba[4 * i..4 * i + 4].copy_from_slice(&px);
             }
         }
     }
     if let Some((map, labels)) = input.points {
         for (point, [u, v]) in map.visible() {
             let class = labels.class.get(point as usize).copied().unwrap_or(0);
-            let c = if class == 0 { [255, 255, 255] } else { colour(class) };
+            let c = if class == 0 {
+                [255, 255, 255]
+            } else {
+                colour(class)
+            };
             let (x0, y0) = (u as usize, v as usize);
             for y in y0..(y0 + 2).min(h) {
                 for x in x0..(x0 + 2).min(w) {

@@ -67,7 +67,10 @@ mod tests {
         let mut t = ViewTransform::fit(view, Vec2::new(800.0, 400.0));
         // 400/800 = 0.5 and 300/400 = 0.75: the width limits, zoom 0.5.
         assert_eq!(t.zoom, 0.5);
-        assert_eq!(t.to_screen(view, Pos2::new(0.0, 0.0)), Pos2::new(100.0, 100.0));
+        assert_eq!(
+            t.to_screen(view, Pos2::new(0.0, 0.0)),
+            Pos2::new(100.0, 100.0)
+        );
         let cursor = Pos2::new(180.0, 120.0);
         let under = t.to_image(view, cursor);
         assert_eq!(under, Pos2::new(160.0, 40.0));

@@ -30,10 +30,7 @@ impl OpenRequest {
     pub fn describe(&self) -> String {
         match self {
             Self::Scene(path) => path.display().to_string(),
-            Self::Demo(p) => format!(
-                "the demo scene ({} photos, {} points)",
-                p.images, p.points
-            ),
+            Self::Demo(p) => format!("the demo scene ({} photos, {} points)", p.images, p.points),
         }
     }
 }
@@ -119,7 +116,10 @@ fn load(request: &OpenRequest, report: &mut dyn FnMut(&str, f32)) -> Result<Load
             if !params.out.join("scene.json").is_file() {
                 generate(params, &mut |p: Progress| {
                     let fraction = p.done as f32 / p.total.max(1) as f32;
-                    report(&format!("generating the demo: {}", p.stage.label()), fraction);
+                    report(
+                        &format!("generating the demo: {}", p.stage.label()),
+                        fraction,
+                    );
                 })
                 .map_err(|e| format!("generating the demo scene: {e}"))?;
             }

@@ -76,7 +76,7 @@ pub enum PropagationMessage {
         class_counts: Vec<(u16, usize)>,
     },
     /// Propagation ended: the final labels and report, or why it failed.
-    Done(Result<(PointLabels, PropagateReport), String>),
+    Done(Result<Box<(PointLabels, PropagateReport)>, String>),
 }
 
 /// A running propagation.
@@ -119,7 +119,7 @@ impl PropagationJob {
                     let _ = tx.send(m);
                     wake();
                 });
-                let _ = tx.send(PropagationMessage::Done(result));
+                let _ = tx.send(PropagationMessage::Done(result.map(Box::new)));
                 wake();
             })?;
         Ok(Self {

@@ -21,8 +21,11 @@ pub trait PromptBackend: Send {
     /// Does the per-image work ahead of the first prompt (SAM's encoder); may take seconds.
     fn prepare(&mut self, image: &Arc<RgbImage>) -> Result<(), String>;
     /// Candidate masks for a prompt, best first.
-    fn segment(&mut self, image: &Arc<RgbImage>, prompt: &Prompt)
-    -> Result<Vec<ScoredMask>, String>;
+    fn segment(
+        &mut self,
+        image: &Arc<RgbImage>,
+        prompt: &Prompt,
+    ) -> Result<Vec<ScoredMask>, String>;
 }
 
 /// The weight-free segmenter (no per-image preparation).
@@ -78,7 +81,9 @@ pub fn default_backend() -> (Box<dyn PromptBackend>, Option<String>) {
             Err(e) => {
                 return (
                     Box::new(ClassicBackend(ClassicSegmenter::default())),
-                    Some(format!("SAM unavailable ({e}); using the weight-free segmenter")),
+                    Some(format!(
+                        "SAM unavailable ({e}); using the weight-free segmenter"
+                    )),
                 );
             }
         }
@@ -222,11 +227,9 @@ mod tests {
                 Rgb([220, 210, 190])
             }
         });
-        let worker = SegmentWorker::spawn(
-            Box::new(ClassicBackend(ClassicSegmenter::default())),
-            || {},
-        )
-        .unwrap();
+        let worker =
+            SegmentWorker::spawn(Box::new(ClassicBackend(ClassicSegmenter::default())), || {})
+                .unwrap();
         worker.send(SegmentRequest::Segment {
             id: 7,
             pixels: Arc::new(image),

@@ -70,7 +70,8 @@ impl View3d {
         response.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Canvas, true, "3D view"));
         self.pointer_inside = response.hovered();
         self.dirty_labels = None;
-        ui.painter().rect_filled(rect, 0.0, egui::Color32::from_gray(16));
+        ui.painter()
+            .rect_filled(rect, 0.0, egui::Color32::from_gray(16));
         ui.painter().text(
             rect.center(),
             egui::Align2::CENTER_CENTER,

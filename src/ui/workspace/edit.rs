@@ -55,11 +55,7 @@ impl Workspace {
             Action::Cancel => self.cancel(),
             Action::Undo => self.undo(),
             Action::Redo => self.redo(),
-            Action::Propagate => {
-                if !self.panel.running() {
-                    self.start_propagation(ctx);
-                }
-            }
+            Action::Propagate if !self.panel.running() => self.start_propagation(ctx),
             Action::ToggleMasks => {
                 self.tools.show_masks = !self.tools.show_masks;
                 self.overlay_dirty = true;

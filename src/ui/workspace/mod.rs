@@ -303,10 +303,16 @@ impl Workspace {
                 self.cancel();
             }
             let many = self.prompt.as_ref().is_some_and(|p| p.candidates.len() > 1);
-            if ui.add_enabled(many, egui::Button::new("Next mask (Tab)")).clicked() {
+            if ui
+                .add_enabled(many, egui::Button::new("Next mask (Tab)"))
+                .clicked()
+            {
                 self.cycle_mask();
             }
-            if ui.add_enabled(has_mask, egui::Button::new("Fill holes (H)")).clicked() {
+            if ui
+                .add_enabled(has_mask, egui::Button::new("Fill holes (H)"))
+                .clicked()
+            {
                 self.fill_holes();
             }
         });
@@ -331,7 +337,12 @@ impl Workspace {
                 ui.selectable_value(&mut self.maximized, mode, label);
             }
             if let Some(image) = self.scene.images.get(self.current) {
-                ui.label(format!("{} ({}/{})", image.name, self.current + 1, self.scene.images.len()));
+                ui.label(format!(
+                    "{} ({}/{})",
+                    image.name,
+                    self.current + 1,
+                    self.scene.images.len()
+                ));
             }
         });
         match self.maximized {
@@ -389,7 +400,9 @@ impl Workspace {
 
     fn view3d_pane(&mut self, ui: &mut egui::Ui) {
         let labels = self.preview.as_ref().unwrap_or(&self.doc.point_labels);
-        let out = self.view3d.show(ui, &self.scene, labels, self.hover_pixel_point);
+        let out = self
+            .view3d
+            .show(ui, &self.scene, labels, self.hover_pixel_point);
         if let Some(image) = out.clicked_camera {
             let ctx = ui.ctx().clone();
             self.select_image(&ctx, image);

@@ -14,7 +14,12 @@ impl Workspace {
                 if let Some(job) = &self.panel.job {
                     let paused = !job.control.is_paused();
                     job.control.set_paused(paused);
-                    self.status = if paused { "propagation paused" } else { "propagation resumed" }.into();
+                    self.status = if paused {
+                        "propagation paused"
+                    } else {
+                        "propagation resumed"
+                    }
+                    .into();
                 }
             }
             PanelAction::Cancel => {
@@ -46,7 +51,8 @@ impl Workspace {
         match PropagationJob::spawn(input, move || wake.request_repaint()) {
             Ok(job) => {
                 self.preview = Some(self.doc.propagation_seed());
-                self.view3d.labels_changed(Some(0..self.doc.point_labels.class.len()));
+                self.view3d
+                    .labels_changed(Some(0..self.doc.point_labels.class.len()));
                 self.panel.job = Some(job);
                 self.panel.wave = 0;
                 self.panel.counts.clear();
@@ -102,22 +108,29 @@ impl Workspace {
                     self.panel.job = None;
                     self.preview = None;
                     match result {
-                        Ok((labels, report)) => {
+                        Ok(done) => {
+                            let (labels, report) = *done;
                             let cancelled = report.growing.as_ref().is_some_and(|g| g.cancelled);
                             let waves = report.growing.as_ref().map_or(0, |g| g.waves);
                             let edit = self.doc.set_point_labels(labels, "propagate");
                             self.status = format!(
                                 "{} {} points from the photos, grown in {waves} waves{}",
-                                if cancelled { "cancelled:" } else { "propagated" },
+                                if cancelled {
+                                    "cancelled:"
+                                } else {
+                                    "propagated"
+                                },
                                 report.projected,
                                 if cancelled { " (kept)" } else { "" }
                             );
                             self.panel.summary = Some(report.summary);
                             self.record(edit);
-                            self.view3d.labels_changed(Some(0..self.doc.point_labels.class.len()));
+                            self.view3d
+                                .labels_changed(Some(0..self.doc.point_labels.class.len()));
                         }
                         Err(e) => {
-                            self.view3d.labels_changed(Some(0..self.doc.point_labels.class.len()));
+                            self.view3d
+                                .labels_changed(Some(0..self.doc.point_labels.class.len()));
                             self.status = format!("propagation failed: {e}");
                             self.panel.error = Some(e);
                         }
