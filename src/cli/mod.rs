@@ -4,9 +4,11 @@
 pub mod bench;
 pub mod damage;
 pub mod demo;
+pub mod export;
 pub mod info;
 pub mod open;
 pub mod propagate;
+pub mod render;
 pub mod scene_args;
 pub mod segment;
 
@@ -39,9 +41,9 @@ pub enum Command {
     /// Objects, volumes and damage grades from instance labels.
     Damage(damage::DamageArgs),
     /// Render a scene view to a PNG (headless).
-    Render(PendingArgs),
+    Render(render::RenderArgs),
     /// Export a project's labels.
-    Export(PendingArgs),
+    Export(export::ExportArgs),
     /// Compare a prediction with ground truth.
     Evaluate(PendingArgs),
     /// Measure the hot paths on the benchmark scene.
@@ -84,6 +86,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Propagate(args)) => propagate::run(&args),
         Some(Command::Segment(args)) => segment::run(&args),
         Some(Command::Open(args)) => open::run(&args),
+        Some(Command::Render(args)) => render::run(&args),
+        Some(Command::Export(args)) => export::run(&args),
         Some(other) => anyhow::bail!("`ashlar {}` is not implemented yet", other.name()),
         None => open::launch(None),
     }
