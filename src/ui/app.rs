@@ -5,6 +5,8 @@
 use std::path::PathBuf;
 
 use crate::demo::DemoParams;
+use crate::export::ExportFormat;
+use crate::io::project::{Autosave, RecoverableAutosave};
 
 use super::help;
 use super::jobs::loading::{LoadJob, LoadMessage, OpenRequest, demo_cache_dir};
@@ -22,6 +24,9 @@ pub struct AppOptions {
     pub demo: DemoParams,
     /// Where settings (the recent list) live; `None` keeps them in memory only.
     pub settings_path: Option<PathBuf>,
+    /// Where autosaves go (and crashed sessions' autosaves are found); `None` turns
+    /// autosave off.
+    pub autosave_dir: Option<PathBuf>,
 }
 
 impl Default for AppOptions {
@@ -38,6 +43,7 @@ impl Default for AppOptions {
             open: None,
             demo,
             settings_path: Settings::default_path(),
+            autosave_dir: Autosave::default_location().map(|a| a.root().to_path_buf()),
         }
     }
 }
@@ -63,6 +69,8 @@ pub struct AshlarApp {
     show_help: bool,
     confirm_close: bool,
     closing: bool,
+    recoverable: Vec<RecoverableAutosave>,
+    gpu: Option<egui_wgpu::RenderState>,
 }
 
 impl AshlarApp {
@@ -74,7 +82,14 @@ impl AshlarApp {
             .as_deref()
             .map(Settings::load)
             .unwrap_or_default();
+        let recoverable = options
+            .autosave_dir
+            .as_ref()
+            .map(|dir| Autosave::new(dir).find_recoverable_autosaves())
+            .unwrap_or_default();
         let mut app = Self {
+            recoverable,
+            gpu: cc.wgpu_render_state.clone(),
             screen: Screen::Start { error: None },
             options,
             settings,
@@ -132,6 +147,12 @@ impl AshlarApp {
         match choice {
             StartChoice::Demo => self.open(ctx, OpenRequest::Demo(self.options.demo.clone())),
             StartChoice::Open(path) => self.open(ctx, OpenRequest::Scene(path)),
+            StartChoice::Recover(k) => {
+                if let Some(autosave) = self.recoverable.get(k).cloned() {
+                    self.recoverable.remove(k);
+                    self.open(ctx, OpenRequest::Recover(autosave));
+                }
+            }
             StartChoice::Browse => {
                 if let Some(path) = rfd::FileDialog::new()
                     .set_title("Open a scene or project folder")
@@ -172,7 +193,9 @@ impl AshlarApp {
                     self.settings.remember(&loaded.path);
                     self.save_settings();
                 }
-                self.screen = Screen::Workspace(Box::new(Workspace::new(ctx, *loaded)));
+                let autosave = self.options.autosave_dir.as_ref().map(Autosave::new);
+                let ws = Workspace::new(ctx, *loaded, autosave, self.gpu.clone());
+                self.screen = Screen::Workspace(Box::new(ws));
             }
             Some(Err(error)) => self.screen = Screen::Start { error: Some(error) },
             None => {}
@@ -224,6 +247,27 @@ impl AshlarApp {
                 }
             });
             if let Some(ws) = self.workspace_mut() {
+                ui.menu_button("Project", |ui| {
+                    if ui.button("Save (Ctrl+S)").clicked() {
+                        ws.run_action(&ctx, Action::Save);
+                    }
+                    if ui.button("Save as… (Ctrl+Shift+S)").clicked() {
+                        ws.run_action(&ctx, Action::SaveAs);
+                    }
+                    ui.menu_button("Export", |ui| {
+                        for (format, label) in [
+                            (ExportFormat::Ply, "annotated cloud (PLY)…"),
+                            (ExportFormat::Las, "annotated cloud (LAS 1.4)…"),
+                            (ExportFormat::Split, "one cloud per class…"),
+                            (ExportFormat::Masks, "masks (PNG folder)…"),
+                            (ExportFormat::Coco, "masks (COCO JSON)…"),
+                        ] {
+                            if ui.button(label).clicked() {
+                                ws.export(format);
+                            }
+                        }
+                    });
+                });
                 ui.menu_button("Edit", |ui| {
                     if ui.button("Undo (Ctrl+Z)").clicked() {
                         ws.run_action(&ctx, Action::Undo);
@@ -247,6 +291,9 @@ impl AshlarApp {
         if close_requested && dirty && !self.closing {
             ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
             self.confirm_close = true;
+        } else if close_requested && let Some(ws) = self.workspace_mut() {
+            // A clean exit leaves no autosave behind to be offered as crash recovery.
+            ws.clear_autosave();
         }
         if !self.confirm_close {
             return;
@@ -255,7 +302,20 @@ impl AshlarApp {
             ui.heading("Unsaved changes");
             ui.label("The labels changed since the last save.");
             ui.horizontal(|ui| {
+                if ui.button("Save and quit").clicked()
+                    && let Some(ws) = self.workspace_mut()
+                {
+                    ws.save(false);
+                    if !ws.dirty {
+                        self.closing = true;
+                        self.confirm_close = false;
+                        ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+                    }
+                }
                 if ui.button("Discard and quit").clicked() {
+                    if let Some(ws) = self.workspace_mut() {
+                        ws.clear_autosave();
+                    }
                     self.closing = true;
                     self.confirm_close = false;
                     ctx.send_viewport_cmd(egui::ViewportCommand::Close);
@@ -289,8 +349,13 @@ impl eframe::App for AshlarApp {
         match &mut self.screen {
             Screen::Start { error } => {
                 let recent = self.settings.recent.clone();
+                let recoverable: Vec<String> = self
+                    .recoverable
+                    .iter()
+                    .map(start_screen::describe_autosave)
+                    .collect();
                 egui::CentralPanel::default().show(ui, |ui| {
-                    choice = start_screen::ui(ui, &recent, error.as_deref());
+                    choice = start_screen::ui(ui, &recent, &recoverable, error.as_deref());
                 });
             }
             Screen::Loading {

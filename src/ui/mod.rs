@@ -13,6 +13,7 @@ pub mod image_view;
 pub mod jobs;
 pub mod palette;
 pub mod pixel_map;
+pub mod project_io;
 pub mod prompt;
 pub mod propagate_panel;
 pub mod settings;

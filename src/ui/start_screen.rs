@@ -11,10 +11,32 @@ pub enum StartChoice {
     Browse,
     /// Open the built-in demo scene.
     Demo,
+    /// Recover the n-th autosave a crashed session left.
+    Recover(usize),
 }
 
-/// Draws the start screen; `error` is the last failure to show.
-pub fn ui(ui: &mut egui::Ui, recent: &[PathBuf], error: Option<&str>) -> Option<StartChoice> {
+/// One line about an autosave left behind ("project X, autosaved 3 min ago").
+pub fn describe_autosave(autosave: &crate::io::project::RecoverableAutosave) -> String {
+    let ago = autosave
+        .saved_at
+        .elapsed()
+        .map_or("recently".to_owned(), |d| {
+            format!("{} min ago", d.as_secs() / 60)
+        });
+    match &autosave.project_hint {
+        Some(p) => format!("{} (autosaved {ago})", p.display()),
+        None => format!("an unsaved project (autosaved {ago})"),
+    }
+}
+
+/// Draws the start screen: `recoverable` describes autosaves of crashed sessions,
+/// `error` is the last failure to show.
+pub fn ui(
+    ui: &mut egui::Ui,
+    recent: &[PathBuf],
+    recoverable: &[String],
+    error: Option<&str>,
+) -> Option<StartChoice> {
     let mut choice = None;
     ui.vertical_centered(|ui| {
         ui.add_space(ui.available_height() * 0.12);
@@ -39,6 +61,15 @@ pub fn ui(ui: &mut egui::Ui, recent: &[PathBuf], error: Option<&str>) -> Option<
         ui.label(
             egui::RichText::new("or drop a scene folder, scene.json or project folder here").weak(),
         );
+        if !recoverable.is_empty() {
+            ui.add_space(16.0);
+            ui.strong("Ashlar did not close properly last time. Recover the unsaved work?");
+            for (k, line) in recoverable.iter().enumerate() {
+                if ui.button(format!("Recover {line}")).clicked() {
+                    choice = Some(StartChoice::Recover(k));
+                }
+            }
+        }
         if let Some(error) = error {
             ui.add_space(12.0);
             ui.colored_label(egui::Color32::from_rgb(255, 120, 100), error);

@@ -3,6 +3,7 @@
 
 #![allow(clippy::unwrap_used)]
 
+mod project;
 mod support;
 mod workflow;
 

@@ -1,5 +1,6 @@
 //! The whole job on the demo scene: open it, prompt a lichen patch with a click, accept,
-//! propagate to completion, undo back exactly, and snapshots of each state.
+//! propagate to completion, undo back exactly, redo, save and reopen the project, and
+//! snapshots of each state.
 
 use std::time::Duration;
 
@@ -187,6 +188,7 @@ fn prompt_accept_propagate_and_undo_on_the_demo_scene() {
         .filter(|&&c| c == class_id::LICHEN)
         .count();
     assert_eq!(labelled, lichen.after_growing);
+    let propagated = ws.document().clone();
     support::snapshot(&mut harness, "propagated");
 
     // Undo the propagation: the point labels are exactly the ones before it.
@@ -208,5 +210,10 @@ fn prompt_accept_propagate_and_undo_on_the_demo_scene() {
         harness.state().workspace().unwrap().document(),
         &before_propagation
     );
+    harness.key_press_modifiers(Modifiers::COMMAND | Modifiers::SHIFT, egui::Key::Z);
+    harness.run_steps(2);
+    assert_eq!(harness.state().workspace().unwrap().document(), &propagated);
+
+    super::project::save_and_reopen(&mut harness, &dir, &propagated);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -12,14 +12,20 @@ use std::sync::mpsc::{Receiver, channel};
 use image::RgbImage;
 
 use crate::demo::{DemoParams, Progress, generate};
+use crate::io::project::{RecoverableAutosave, load_project};
 use crate::io::scene::{SceneOverrides, load_scene};
-use crate::model::Scene;
+use crate::model::{Project, Scene, SceneSource};
+use crate::ui::document::Document;
+use crate::ui::project_io::from_project;
+use crate::ui::propagate_panel::GrowthControls;
 
 /// What to open.
 #[derive(Clone, Debug, PartialEq)]
 pub enum OpenRequest {
-    /// A scene folder or `scene.json`.
+    /// A scene folder, `scene.json` or project folder.
     Scene(PathBuf),
+    /// The autosave a crashed session left behind.
+    Recover(RecoverableAutosave),
     /// The built-in demo scene with these parameters, generated into `out` unless a scene
     /// is already there.
     Demo(DemoParams),
@@ -30,13 +36,35 @@ impl OpenRequest {
     pub fn describe(&self) -> String {
         match self {
             Self::Scene(path) => path.display().to_string(),
+            Self::Recover(r) => format!(
+                "the autosave of {}",
+                r.project_hint
+                    .as_ref()
+                    .map_or("an unsaved project".to_owned(), |p| p.display().to_string())
+            ),
             Self::Demo(p) => format!("the demo scene ({} photos, {} points)", p.images, p.points),
         }
     }
 }
 
+/// A project opened with its scene.
+pub struct OpenedProject {
+    /// The labels.
+    pub document: Document,
+    /// Its growth settings.
+    pub growth: GrowthControls,
+    /// Its folder (`None` for a recovered project never saved).
+    pub path: Option<PathBuf>,
+    /// Whether it holds unsaved work (a recovered autosave).
+    pub dirty: bool,
+}
+
 /// An opened scene with what the workspace needs at once.
 pub struct LoadedScene {
+    /// What the scene was opened from (recorded in saved projects).
+    pub source: SceneSource,
+    /// The project, when one was opened.
+    pub project: Option<OpenedProject>,
     /// The scene.
     pub scene: Scene,
     /// One small RGB thumbnail per photo (`None` when the photo cannot be read).
@@ -110,32 +138,120 @@ impl LoadJob {
 }
 
 fn load(request: &OpenRequest, report: &mut dyn FnMut(&str, f32)) -> Result<LoadedScene, String> {
-    let path = match request {
-        OpenRequest::Scene(path) => path.clone(),
+    match request {
+        OpenRequest::Scene(path) if path.join("project.json").is_file() => {
+            report("reading the project", 0.0);
+            let project = load_project(path).map_err(|e| e.to_string())?;
+            open_project(&project, Some(path.clone()), false, report)
+        }
+        OpenRequest::Scene(path) => {
+            let source = SceneSource::Folder(canonical(path));
+            load_scene_at(path, source, report)
+        }
+        OpenRequest::Recover(autosave) => {
+            report("reading the autosave", 0.0);
+            let project = autosave.load().map_err(|e| e.to_string())?;
+            open_project(&project, autosave.project_hint.clone(), true, report)
+        }
         OpenRequest::Demo(params) => {
-            if !params.out.join("scene.json").is_file() {
-                generate(params, &mut |p: Progress| {
-                    let fraction = p.done as f32 / p.total.max(1) as f32;
-                    report(
-                        &format!("generating the demo: {}", p.stage.label()),
-                        fraction,
-                    );
-                })
-                .map_err(|e| format!("generating the demo scene: {e}"))?;
-            }
-            params.out.clone()
+            // A demo in the cache is recorded by its parameters (regenerated anywhere);
+            // one written elsewhere by its folder.
+            let source = if params.out == demo_cache_dir(params) {
+                demo_source(params)
+            } else {
+                SceneSource::Folder(canonical(&params.out))
+            };
+            let dir = demo_scene(params, report)?;
+            load_scene_at(&dir, source, report)
+        }
+    }
+}
+
+/// How a project records the demo scene with `params`.
+fn demo_source(params: &DemoParams) -> SceneSource {
+    SceneSource::Demo {
+        seed: params.seed,
+        points: params.points,
+        images: params.images,
+        width: params.width,
+        height: params.height,
+    }
+}
+
+/// Generates the demo into `params.out` unless a scene is already there.
+fn demo_scene(params: &DemoParams, report: &mut dyn FnMut(&str, f32)) -> Result<PathBuf, String> {
+    if !params.out.join("scene.json").is_file() {
+        generate(params, &mut |p: Progress| {
+            let fraction = p.done as f32 / p.total.max(1) as f32;
+            report(
+                &format!("generating the demo: {}", p.stage.label()),
+                fraction,
+            );
+        })
+        .map_err(|e| format!("generating the demo scene: {e}"))?;
+    }
+    Ok(params.out.clone())
+}
+
+/// Opens the scene of `project` and turns the project into a document over it.
+fn open_project(
+    project: &Project,
+    path: Option<PathBuf>,
+    dirty: bool,
+    report: &mut dyn FnMut(&str, f32),
+) -> Result<LoadedScene, String> {
+    let mut loaded = match &project.scene_source {
+        SceneSource::Folder(dir) => load_scene_at(dir, project.scene_source.clone(), report)?,
+        SceneSource::Demo {
+            seed,
+            points,
+            images,
+            width,
+            height,
+        } => {
+            let mut params = DemoParams {
+                seed: *seed,
+                points: *points,
+                images: *images,
+                width: *width,
+                height: *height,
+                ..DemoParams::default()
+            };
+            params.out = demo_cache_dir(&params);
+            let dir = demo_scene(&params, report)?;
+            load_scene_at(&dir, project.scene_source.clone(), report)?
         }
     };
+    let (document, growth) = from_project(project, &loaded.scene)?;
+    if let Some(path) = &path {
+        loaded.path = canonical(path);
+    }
+    loaded.project = Some(OpenedProject {
+        document,
+        growth,
+        path,
+        dirty,
+    });
+    Ok(loaded)
+}
+
+fn load_scene_at(
+    path: &Path,
+    source: SceneSource,
+    report: &mut dyn FnMut(&str, f32),
+) -> Result<LoadedScene, String> {
     report("reading the scene", 0.0);
-    let scene = load_scene(&path, &SceneOverrides::default()).map_err(|e| e.to_string())?;
+    let scene = load_scene(path, &SceneOverrides::default()).map_err(|e| e.to_string())?;
     let thumbnails = thumbnails(&scene, report);
     report("measuring the ground sampling distance", 1.0);
     let gsd_m = scene.gsd_median().unwrap_or(0.01);
     Ok(LoadedScene {
+        source,
+        project: None,
         scene,
         thumbnails,
         gsd_m,
-        path: canonical(&path),
+        path: canonical(path),
     })
 }
 

@@ -1,11 +1,27 @@
-//! The 3D view of the cloud (and mesh, and camera frusta).
+//! The 3D view of the cloud (and mesh, and camera frusta), drawn by the shared GPU
+//! renderer through an egui_wgpu paint callback ([`callback`]). This module is the only
+//! place that joins egui and [`crate::render`].
 //!
-//! Until the wgpu renderer is wired in, this shows a placeholder; the state the rest of
-//! the workspace talks to (hovered point, selected photo, label updates) is final.
+//! Each frame: changed point labels are uploaded (only their index range, so a growing
+//! propagation stays smooth), mouse and keys move the camera ([`navigation`]), the pointer
+//! is picked through the renderer's id buffer (a point → the crosshair in the photo, a
+//! frustum click → open that photo), a Ctrl+drag lasso selects points ([`lasso`]), and the
+//! callback is queued with this frame's camera and options.
+
+mod callback;
+mod lasso;
+mod navigation;
+mod options;
 
 use std::ops::Range;
 
+use egui_wgpu::RenderState;
+use glam::Vec3;
+use image::RgbImage;
+
 use crate::model::{PointLabels, Scene};
+use crate::render::{ColorMode, Picked, SceneRenderData, ViewCamera, ViewOptions};
+use callback::{SceneCallback, with_renderer};
 
 /// What happened in the 3D view this frame.
 #[derive(Default)]
@@ -24,17 +40,56 @@ pub struct View3d {
     pub hovered_point: Option<u32>,
     /// Whether the pointer is over the view (W A S D then fly).
     pub pointer_inside: bool,
+    gpu: Option<RenderState>,
+    camera: ViewCamera,
+    home: ViewCamera,
+    diagonal_m: f32,
+    options: ViewOptions,
+    has_mesh: bool,
     dirty_labels: Option<Range<usize>>,
+    lasso: Vec<egui::Pos2>,
+    last_pick: Option<(egui::Pos2, ViewCamera)>,
 }
 
 impl View3d {
-    /// A view of `scene` (framing it).
-    pub fn new(_scene: &Scene) -> Self {
+    /// A view of `scene` framing it; uploads the scene to the GPU renderer of `gpu`
+    /// (`None`: the view says that no GPU is available). `thumbnails` (the image strip's)
+    /// texture the frustum bases.
+    pub fn new(scene: &Scene, thumbnails: &[Option<RgbImage>], gpu: Option<RenderState>) -> Self {
+        let mut data = SceneRenderData::from_scene(scene, false);
+        for (camera, thumbnail) in data.cameras.iter_mut().zip(thumbnails) {
+            camera.thumbnail = thumbnail
+                .as_ref()
+                .map(|t| image::DynamicImage::ImageRgb8(t.clone()).to_rgba8());
+        }
+        let (lo, hi) = data
+            .bounds()
+            .unwrap_or((Vec3::splat(-1.0), Vec3::splat(1.0)));
+        if let Some(gpu) = &gpu {
+            with_renderer(gpu, |renderer, device, queue| {
+                renderer.set_scene(device, queue, &data);
+            });
+        }
+        let home = ViewCamera::framing(lo, hi);
+        let points = scene.cloud.as_ref().map_or(0, |c| c.len());
         Self {
             selected_image: None,
             hovered_point: None,
             pointer_inside: false,
-            dirty_labels: None,
+            gpu,
+            camera: home.clone(),
+            home,
+            diagonal_m: (hi - lo).length().max(1e-3),
+            // Labels are what the user edits; a mesh under a cloud would hide its points.
+            options: ViewOptions {
+                color_mode: ColorMode::Class,
+                show_mesh: scene.cloud.is_none(),
+                ..ViewOptions::default()
+            },
+            has_mesh: scene.mesh.is_some(),
+            dirty_labels: (points > 0).then_some(0..points),
+            lasso: Vec::new(),
+            last_pick: None,
         }
     }
 
@@ -50,38 +105,178 @@ impl View3d {
     }
 
     /// Frames the whole scene.
-    pub fn frame_scene(&mut self) {}
+    pub fn frame_scene(&mut self) {
+        self.camera = self.home.clone();
+    }
 
     /// The view's options (point size, EDL, colour mode, frusta).
     pub fn options_ui(&mut self, ui: &mut egui::Ui) {
-        ui.heading("3D view");
+        if options::ui(ui, &mut self.options, self.has_mesh) {
+            self.frame_scene();
+        }
     }
 
-    /// Draws the view.
+    /// Draws the view of `scene` with `labels`; `highlight` is the point under the cursor
+    /// in the photo, drawn enlarged.
     pub fn show(
         &mut self,
         ui: &mut egui::Ui,
-        _scene: &Scene,
-        _labels: &PointLabels,
+        scene: &Scene,
+        labels: &PointLabels,
         highlight: Option<u32>,
     ) -> View3dOutput {
         let (rect, response) =
             ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
         response.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Canvas, true, "3D view"));
         self.pointer_inside = response.hovered();
-        self.dirty_labels = None;
+        let Some(gpu) = self.gpu.clone() else {
+            self.no_gpu(ui, rect);
+            return View3dOutput::default();
+        };
+        if let Some(range) = self.dirty_labels.take() {
+            with_renderer(&gpu, |renderer, _, queue| {
+                renderer.update_point_labels(queue, labels, range);
+            });
+        }
+        navigation::navigate(ui, &response, &mut self.camera, self.diagonal_m);
+        let ppp = ui.pixels_per_point();
+        let size_px = [
+            (rect.width() * ppp).round().max(1.0) as u32,
+            (rect.height() * ppp).round().max(1.0) as u32,
+        ];
+        let mut out = View3dOutput {
+            lasso: self.lasso_gesture(ui, &response, scene, size_px),
+            clicked_camera: None,
+        };
+        let to_px = |p: egui::Pos2| {
+            let v = (p - rect.min) * ppp;
+            [v.x.max(0.0) as u32, v.y.max(0.0) as u32]
+        };
+        if response.clicked()
+            && let Some(pos) = response.interact_pointer_pos()
+            && let Some(Picked::Camera(k)) = self.pick(&gpu, to_px(pos))
+        {
+            out.clicked_camera = Some(k);
+        }
+        self.hover(&gpu, &response, to_px);
+        self.options.highlight_point = highlight.or(self.hovered_point);
+        self.options.selected_image = self.selected_image;
+        ui.painter().add(egui_wgpu::Callback::new_paint_callback(
+            rect,
+            SceneCallback {
+                camera: self.camera.clone(),
+                options: self.options.clone(),
+                size_px,
+            },
+        ));
+        self.decorate(ui, rect);
+        out
+    }
+
+    /// What is under viewport pixel `px` in the last drawn frame.
+    fn pick(&self, gpu: &RenderState, px: [u32; 2]) -> Option<Picked> {
+        with_renderer(gpu, |renderer, device, queue| {
+            renderer.pick(device, queue, px)
+        })
+    }
+
+    /// Picks the point under a resting pointer (once per pointer position and camera, as
+    /// each pick waits for the GPU).
+    fn hover(
+        &mut self,
+        gpu: &RenderState,
+        response: &egui::Response,
+        to_px: impl Fn(egui::Pos2) -> [u32; 2],
+    ) {
+        let Some(pos) = response.hover_pos().filter(|_| !response.dragged()) else {
+            self.hovered_point = None;
+            self.last_pick = None;
+            return;
+        };
+        if self
+            .last_pick
+            .as_ref()
+            .is_some_and(|(at, cam)| *at == pos && *cam == self.camera)
+        {
+            return;
+        }
+        self.hovered_point = match self.pick(gpu, to_px(pos)) {
+            Some(Picked::Point(i)) => Some(i),
+            _ => None,
+        };
+        self.last_pick = Some((pos, self.camera.clone()));
+    }
+
+    /// Ctrl+drag draws a lasso; on release returns the points inside and whether to clear
+    /// them (Shift held) instead of relabelling.
+    fn lasso_gesture(
+        &mut self,
+        ui: &egui::Ui,
+        response: &egui::Response,
+        scene: &Scene,
+        size_px: [u32; 2],
+    ) -> Option<(Vec<u32>, bool)> {
+        let modifiers = ui.input(|i| i.modifiers);
+        if response.dragged_by(egui::PointerButton::Primary) && modifiers.command {
+            if let Some(pos) = response.interact_pointer_pos()
+                && self
+                    .lasso
+                    .last()
+                    .is_none_or(|last| last.distance(pos) > 2.0)
+            {
+                self.lasso.push(pos);
+            }
+            return None;
+        }
+        if !response.drag_stopped() || self.lasso.is_empty() {
+            self.lasso.clear();
+            return None;
+        }
+        let ppp = ui.pixels_per_point();
+        let polygon: Vec<[f64; 2]> = self
+            .lasso
+            .drain(..)
+            .map(|p| {
+                let v = (p - response.rect.min) * ppp;
+                [f64::from(v.x), f64::from(v.y)]
+            })
+            .collect();
+        let cloud = scene.cloud.as_ref()?;
+        let aspect = size_px[0] as f32 / size_px[1] as f32;
+        let clip_from_world = self.camera.clip_from_view(aspect) * self.camera.view_from_world();
+        let inside = lasso::points_in_lasso(&cloud.positions, clip_from_world, size_px, &polygon);
+        Some((inside, modifiers.shift))
+    }
+
+    /// The lasso in progress and a one-line hint on the controls.
+    fn decorate(&self, ui: &egui::Ui, rect: egui::Rect) {
+        let painter = ui.painter_at(rect);
+        if self.lasso.len() > 1 {
+            let mut line = self.lasso.clone();
+            line.push(self.lasso[0]);
+            painter.add(egui::Shape::line(
+                line,
+                egui::Stroke::new(1.5, egui::Color32::from_rgb(255, 220, 60)),
+            ));
+        }
+        painter.text(
+            rect.left_bottom() + egui::vec2(6.0, -6.0),
+            egui::Align2::LEFT_BOTTOM,
+            "drag orbit · right drag pan · wheel zoom · W A S D fly · Ctrl+drag lasso",
+            egui::FontId::proportional(11.0),
+            egui::Color32::from_gray(170),
+        );
+    }
+
+    fn no_gpu(&self, ui: &egui::Ui, rect: egui::Rect) {
         ui.painter()
             .rect_filled(rect, 0.0, egui::Color32::from_gray(16));
         ui.painter().text(
             rect.center(),
             egui::Align2::CENTER_CENTER,
-            match highlight {
-                Some(p) => format!("3D view (renderer not wired yet) — point {p}"),
-                None => "3D view (renderer not wired yet)".to_owned(),
-            },
+            "no GPU renderer: run the app with the wgpu backend",
             egui::FontId::proportional(15.0),
             egui::Color32::GRAY,
         );
-        View3dOutput::default()
     }
 }

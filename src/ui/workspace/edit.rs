@@ -65,6 +65,8 @@ impl Workspace {
                 self.overlay_dirty = true;
             }
             Action::FrameScene => self.view3d.frame_scene(),
+            Action::Save => self.save(false),
+            Action::SaveAs => self.save(true),
             _ => {}
         }
     }

@@ -7,7 +7,10 @@
 //! [`PromptSession`]); this module routes input to them and keeps the views in sync.
 
 mod edit;
+mod persist;
 mod propagation;
+
+pub use persist::AUTOSAVE_EVERY;
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -26,8 +29,10 @@ use super::status_bar;
 use super::tools::ToolSettings;
 use super::undo::UndoStack;
 use super::view3d::View3d;
+use crate::io::project::Autosave;
 use crate::model::labels::class_id;
-use crate::model::{PointLabels, Scene};
+use crate::model::{PointLabels, Scene, SceneSource};
+use persist::AutosaveState;
 
 /// Which pane fills the centre.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -43,6 +48,8 @@ pub enum Maximized {
 /// An opened scene and everything done to it.
 pub struct Workspace {
     scene: Arc<Scene>,
+    source: SceneSource,
+    autosave: AutosaveState,
     /// Folder the scene came from.
     pub scene_path: PathBuf,
     gsd_m: f64,
@@ -72,15 +79,24 @@ pub struct Workspace {
 }
 
 impl Workspace {
-    /// Opens a loaded scene on its first photo.
-    pub fn new(ctx: &egui::Context, loaded: LoadedScene) -> Self {
+    /// Opens a loaded scene (and project) on its first photo; autosaves go to `autosave`,
+    /// the 3D view draws with `gpu`.
+    pub fn new(
+        ctx: &egui::Context,
+        loaded: LoadedScene,
+        autosave: Option<Autosave>,
+        gpu: Option<egui_wgpu::RenderState>,
+    ) -> Self {
         let LoadedScene {
+            source,
+            project,
             scene,
             thumbnails,
             gsd_m,
             path,
         } = loaded;
         let points = scene.cloud.as_ref().map_or(0, |c| c.len());
+        let view3d = View3d::new(&scene, &thumbnails, gpu);
         let thumbnails = scene
             .images
             .iter()
@@ -102,9 +118,12 @@ impl Workspace {
                 points
             )
         });
+        let project_path = project.as_ref().and_then(|p| p.path.clone());
         let mut ws = Self {
+            autosave: AutosaveState::new(autosave, project_path.as_deref()),
+            source,
             doc: Document::new(scene.images.len(), points),
-            view3d: View3d::new(&scene),
+            view3d,
             scene: Arc::new(scene),
             scene_path: path,
             gsd_m,
@@ -127,6 +146,18 @@ impl Workspace {
             dirty: false,
             project_path: None,
         };
+        if let Some(project) = project {
+            ws.doc = project.document;
+            ws.panel.controls = project.growth;
+            ws.dirty = project.dirty;
+            ws.project_path = project_path;
+            ws.view3d
+                .labels_changed(Some(0..ws.doc.point_labels.class.len()));
+            ws.status = match &ws.project_path {
+                Some(p) => format!("opened the project {}", p.display()),
+                None => "recovered unsaved work from the autosave".into(),
+            };
+        }
         ws.select_image(ctx, 0);
         ws
     }
@@ -246,6 +277,7 @@ impl Workspace {
         let ctx = ui.ctx().clone();
         self.poll_workers(&ctx);
         self.handle_keys(&ctx);
+        self.autosave_tick();
         let before = (self.tools.clone(), self.active_class);
 
         egui::Panel::bottom("status").show(ui, |ui| {

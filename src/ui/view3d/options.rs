@@ -1,0 +1,60 @@
+//! The 3D view's settings in the side panel: colour mode, point size, eye-dome lighting,
+//! what is drawn.
+
+use crate::render::{ColorMode, PointSize, ViewOptions};
+
+/// The colour modes offered, with their names.
+pub const COLOR_MODES: [(ColorMode, &str); 6] = [
+    (ColorMode::Class, "class"),
+    (ColorMode::Rgb, "RGB"),
+    (ColorMode::Instance, "instance"),
+    (ColorMode::Source, "source (projected / grown / manual)"),
+    (ColorMode::Confidence, "confidence"),
+    (ColorMode::Normal, "normal"),
+];
+
+/// The name of `mode` in [`COLOR_MODES`].
+fn mode_name(mode: ColorMode) -> &'static str {
+    COLOR_MODES
+        .iter()
+        .find(|(m, _)| *m == mode)
+        .map_or("?", |(_, name)| name)
+}
+
+/// Draws the settings; returns whether "Frame scene" was clicked. `has_mesh` shows the
+/// mesh toggle.
+pub fn ui(ui: &mut egui::Ui, options: &mut ViewOptions, has_mesh: bool) -> bool {
+    ui.heading("3D view");
+    egui::ComboBox::from_label("colour")
+        .selected_text(mode_name(options.color_mode))
+        .show_ui(ui, |ui| {
+            for (mode, name) in COLOR_MODES {
+                ui.selectable_value(&mut options.color_mode, mode, name);
+            }
+        });
+    let mut size_px = match options.point_size {
+        PointSize::Pixels(px) => px,
+        PointSize::World(_) => 2.0,
+    };
+    if ui
+        .add(egui::Slider::new(&mut size_px, 1.0..=12.0).text("point size (px)"))
+        .changed()
+    {
+        options.point_size = PointSize::Pixels(size_px);
+    }
+    ui.horizontal_wrapped(|ui| {
+        ui.checkbox(&mut options.edl, "eye-dome lighting");
+        ui.checkbox(&mut options.round_points, "round points");
+    });
+    if options.edl {
+        ui.add(egui::Slider::new(&mut options.edl_strength, 0.1..=3.0).text("EDL strength"));
+    }
+    ui.horizontal_wrapped(|ui| {
+        ui.checkbox(&mut options.show_points, "points");
+        if has_mesh {
+            ui.checkbox(&mut options.show_mesh, "mesh");
+        }
+        ui.checkbox(&mut options.show_frusta, "cameras");
+    });
+    ui.button("Frame scene (F)").clicked()
+}

@@ -1,0 +1,132 @@
+//! Saving, autosaving and exporting from the workspace.
+//!
+//! Ctrl+S writes the project folder (atomically, by `io::project`); while there are
+//! unsaved changes an autosave snapshot is written every [`AUTOSAVE_EVERY`] outside the
+//! project, and cleared after a save or a clean exit, so a crash leaves it behind for the
+//! start screen to offer.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use super::Workspace;
+use crate::export::{ExportFormat, export_project};
+use crate::io::project::{Autosave, AutosaveKey, PROJECT_EXTENSION, save_project};
+use crate::model::Project;
+use crate::ui::project_io::to_project;
+
+/// How often unsaved work is autosaved.
+pub const AUTOSAVE_EVERY: Duration = Duration::from_secs(120);
+
+/// Autosave bookkeeping of a workspace.
+pub struct AutosaveState {
+    /// The store (`None` when no state folder can be found).
+    pub store: Option<Autosave>,
+    /// This session's key.
+    pub key: AutosaveKey,
+    /// The lock held while the project is open.
+    pub lock: Option<crate::io::project::SessionLock>,
+    /// When the last autosave was written.
+    pub last: Instant,
+}
+
+impl AutosaveState {
+    /// Autosaves for a project at `project` (or a new unsaved one).
+    pub fn new(store: Option<Autosave>, project: Option<&Path>) -> Self {
+        let key = project.map_or_else(AutosaveKey::new_unsaved, AutosaveKey::for_project);
+        let lock = store.as_ref().and_then(|s| s.lock_session(&key).ok());
+        Self {
+            store,
+            key,
+            lock,
+            last: Instant::now(),
+        }
+    }
+}
+
+impl Workspace {
+    /// The project as it stands.
+    pub fn project(&self) -> Project {
+        to_project(
+            &self.scene,
+            self.source.clone(),
+            &self.doc,
+            &self.panel.controls,
+        )
+    }
+
+    /// Saves the project to `dir` (a `NAME.ashlar` folder), becoming its home.
+    pub fn save_to(&mut self, dir: &Path) -> Result<(), String> {
+        let dir = if dir.extension().is_some_and(|e| e == PROJECT_EXTENSION) {
+            dir.to_path_buf()
+        } else {
+            dir.with_extension(PROJECT_EXTENSION)
+        };
+        save_project(&dir, &self.project()).map_err(|e| e.to_string())?;
+        if let Some(store) = &self.autosave.store {
+            let _ = store.clear_autosave(&self.autosave.key);
+        }
+        self.autosave = AutosaveState::new(self.autosave.store.take(), Some(&dir));
+        self.status = format!("saved {}", dir.display());
+        self.project_path = Some(dir);
+        self.dirty = false;
+        Ok(())
+    }
+
+    /// Ctrl+S: saves where the project lives, else asks for a folder name.
+    pub fn save(&mut self, ask: bool) {
+        let target = match (&self.project_path, ask) {
+            (Some(path), false) => Some(path.clone()),
+            _ => rfd::FileDialog::new()
+                .set_title("Save the project as")
+                .set_file_name(format!("{}.{PROJECT_EXTENSION}", self.scene.name))
+                .save_file(),
+        };
+        if let Some(target) = target
+            && let Err(e) = self.save_to(&target)
+        {
+            self.status = format!("could not save: {e}");
+        }
+    }
+
+    /// Writes an autosave snapshot when due.
+    pub(super) fn autosave_tick(&mut self) {
+        if !self.dirty || self.autosave.last.elapsed() < AUTOSAVE_EVERY {
+            return;
+        }
+        self.autosave.last = Instant::now();
+        let Some(store) = &self.autosave.store else {
+            return;
+        };
+        match store.write_autosave(&self.autosave.key, &self.project()) {
+            Ok(()) => self.status = "autosaved".into(),
+            Err(e) => self.status = format!("autosave failed: {e}"),
+        }
+    }
+
+    /// Removes this session's autosave (after a save or a discard on exit).
+    pub fn clear_autosave(&mut self) {
+        if let Some(store) = &self.autosave.store {
+            let _ = store.clear_autosave(&self.autosave.key);
+        }
+        self.autosave.lock = None;
+    }
+
+    /// Exports in `format`, asking where.
+    pub fn export(&mut self, format: ExportFormat) {
+        let dialog = rfd::FileDialog::new().set_title("Export");
+        let stem = &self.scene.name;
+        let target: Option<PathBuf> = match format {
+            ExportFormat::Ply => dialog.set_file_name(format!("{stem}.ply")).save_file(),
+            ExportFormat::Las => dialog.set_file_name(format!("{stem}.las")).save_file(),
+            ExportFormat::Coco => dialog.set_file_name(format!("{stem}.json")).save_file(),
+            ExportFormat::Split | ExportFormat::Masks => dialog.pick_folder(),
+        };
+        let Some(target) = target else {
+            return;
+        };
+        self.status = match export_project(&self.project(), Some(&self.scene), format, &target) {
+            Ok(files) => format!("exported {} file(s) to {}", files.len(), target.display()),
+            Err(e) => format!("export failed: {e}"),
+        };
+    }
+}

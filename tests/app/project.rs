@@ -1,0 +1,56 @@
+//! Projects through the real app: save (as the Save-as dialog would, then Ctrl+S), open
+//! the project folder in a fresh app, and get exactly the same labels back.
+
+use std::path::Path;
+use std::time::Duration;
+
+use ashlar::ui::OpenRequest;
+use ashlar::ui::document::Document;
+use egui::Modifiers;
+
+use super::support::{self, run_until};
+
+/// Saves the open workspace as `dir/demo.ashlar`, then checks that Ctrl+S saves again
+/// after an edit, and that a new app opening the folder holds `expected` exactly.
+pub fn save_and_reopen(
+    harness: &mut egui_kittest::Harness<'static, ashlar::ui::AshlarApp>,
+    dir: &Path,
+    expected: &Document,
+) {
+    let target = dir.join("demo.ashlar");
+    {
+        let ws = harness.state_mut().workspace_mut().unwrap();
+        assert!(ws.dirty, "labels were edited since opening");
+        // "Save as…" asks for the folder with a native dialog, then does exactly this.
+        ws.save_to(&target).unwrap();
+        assert!(!ws.dirty);
+        assert_eq!(ws.project_path.as_deref(), Some(target.as_path()));
+    }
+    assert!(target.join("project.json").is_file());
+
+    // An edit and its undo make the project dirty again; Ctrl+S writes it in place.
+    harness.key_press_modifiers(Modifiers::COMMAND, egui::Key::Z);
+    harness.run_steps(2);
+    harness.key_press_modifiers(Modifiers::COMMAND | Modifiers::SHIFT, egui::Key::Z);
+    harness.run_steps(2);
+    assert!(harness.state().workspace().unwrap().dirty);
+    harness.key_press_modifiers(Modifiers::COMMAND, egui::Key::S);
+    harness.run_steps(2);
+    let ws = harness.state().workspace().unwrap();
+    assert!(!ws.dirty, "Ctrl+S saved: {}", ws.status);
+    assert_eq!(ws.document(), expected);
+
+    let mut options = support::options(None);
+    options.open = Some(OpenRequest::Scene(target.clone()));
+    let mut reopened = support::harness(options);
+    run_until(
+        &mut reopened,
+        "the saved project",
+        Duration::from_secs(120),
+        |app| app.workspace().is_some(),
+    );
+    let ws = reopened.state().workspace().unwrap();
+    assert_eq!(ws.project_path.as_deref(), Some(target.as_path()));
+    assert!(!ws.dirty);
+    assert_eq!(ws.document(), expected, "save → load round trip");
+}
