@@ -5,6 +5,7 @@
 
 mod project;
 mod support;
+mod view3d;
 mod workflow;
 
 use egui_kittest::kittest::Queryable;

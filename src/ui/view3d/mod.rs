@@ -16,7 +16,7 @@ mod options;
 use std::ops::Range;
 
 use egui_wgpu::RenderState;
-use glam::Vec3;
+use glam::{DVec3, Vec3, Vec4};
 use image::RgbImage;
 
 use crate::model::{PointLabels, Scene};
@@ -40,7 +40,11 @@ pub struct View3d {
     pub hovered_point: Option<u32>,
     /// Whether the pointer is over the view (W A S D then fly).
     pub pointer_inside: bool,
+    /// The camera frustum under the cursor (a click opens its photo).
+    pub hovered_camera: Option<usize>,
     gpu: Option<RenderState>,
+    origin: DVec3,
+    rect: egui::Rect,
     camera: ViewCamera,
     home: ViewCamera,
     diagonal_m: f32,
@@ -76,6 +80,9 @@ impl View3d {
             selected_image: None,
             hovered_point: None,
             pointer_inside: false,
+            hovered_camera: None,
+            origin: data.origin,
+            rect: egui::Rect::NOTHING,
             gpu,
             camera: home.clone(),
             home,
@@ -129,6 +136,7 @@ impl View3d {
             ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
         response.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Canvas, true, "3D view"));
         self.pointer_inside = response.hovered();
+        self.rect = rect;
         let Some(gpu) = self.gpu.clone() else {
             self.no_gpu(ui, rect);
             return View3dOutput::default();
@@ -169,8 +177,33 @@ impl View3d {
                 size_px,
             },
         ));
-        self.decorate(ui, rect);
+        self.decorate(ui, rect, scene);
         out
+    }
+
+    /// Where the world point `world` appears in the view (screen points), if it lies
+    /// between the clip planes; for tests and overlays.
+    pub fn screen_pos(&self, world: DVec3) -> Option<egui::Pos2> {
+        let rect = self.rect;
+        if !rect.is_positive() {
+            return None;
+        }
+        let p = (world - self.origin).as_vec3();
+        let clip_from_world =
+            self.camera.clip_from_view(rect.aspect_ratio()) * self.camera.view_from_world();
+        let clip = clip_from_world * Vec4::new(p.x, p.y, p.z, 1.0);
+        let ndc = clip.truncate() / clip.w;
+        if clip.w <= 0.0 || !(0.0..=1.0).contains(&ndc.z) {
+            return None;
+        }
+        let (x, y) = (ndc.x, ndc.y);
+        Some(
+            rect.min
+                + egui::vec2(
+                    0.5 * (x + 1.0) * rect.width(),
+                    0.5 * (1.0 - y) * rect.height(),
+                ),
+        )
     }
 
     /// What is under viewport pixel `px` in the last drawn frame.
@@ -190,6 +223,7 @@ impl View3d {
     ) {
         let Some(pos) = response.hover_pos().filter(|_| !response.dragged()) else {
             self.hovered_point = None;
+            self.hovered_camera = None;
             self.last_pick = None;
             return;
         };
@@ -200,8 +234,13 @@ impl View3d {
         {
             return;
         }
-        self.hovered_point = match self.pick(gpu, to_px(pos)) {
+        let picked = self.pick(gpu, to_px(pos));
+        self.hovered_point = match picked {
             Some(Picked::Point(i)) => Some(i),
+            _ => None,
+        };
+        self.hovered_camera = match picked {
+            Some(Picked::Camera(k)) => Some(k),
             _ => None,
         };
         self.last_pick = Some((pos, self.camera.clone()));
@@ -248,9 +287,21 @@ impl View3d {
         Some((inside, modifiers.shift))
     }
 
-    /// The lasso in progress and a one-line hint on the controls.
-    fn decorate(&self, ui: &egui::Ui, rect: egui::Rect) {
+    /// The lasso in progress, the name of the hovered camera and a one-line hint on the
+    /// controls.
+    fn decorate(&self, ui: &egui::Ui, rect: egui::Rect, scene: &Scene) {
         let painter = ui.painter_at(rect);
+        if let Some(image) = self.hovered_camera.and_then(|k| scene.images.get(k))
+            && let Some(pos) = ui.ctx().pointer_hover_pos()
+        {
+            painter.text(
+                pos + egui::vec2(12.0, -4.0),
+                egui::Align2::LEFT_BOTTOM,
+                format!("{} — click to open", image.name),
+                egui::FontId::proportional(13.0),
+                egui::Color32::from_rgb(255, 220, 60),
+            );
+        }
         if self.lasso.len() > 1 {
             let mut line = self.lasso.clone();
             line.push(self.lasso[0]);

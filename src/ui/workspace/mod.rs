@@ -192,6 +192,36 @@ impl Workspace {
         self.active_class
     }
 
+    /// The cloud point under the cursor in the 3D view.
+    pub fn hovered_point(&self) -> Option<u32> {
+        self.view3d.hovered_point
+    }
+
+    /// The camera frustum under the cursor in the 3D view.
+    pub fn hovered_camera(&self) -> Option<usize> {
+        self.view3d.hovered_camera
+    }
+
+    /// Where cloud point `index` was drawn in the 3D view in the last frame.
+    pub fn screen_pos_in_3d(&self, index: usize) -> Option<egui::Pos2> {
+        let cloud = self.scene.cloud.as_ref().filter(|c| index < c.len())?;
+        let p = cloud.world_position(index);
+        self.view3d.screen_pos(glam::DVec3::new(p.x, p.y, p.z))
+    }
+
+    /// Where the centre of photo `image`'s camera was drawn in the 3D view in the last
+    /// frame.
+    pub fn camera_screen_pos_in_3d(&self, image: usize) -> Option<egui::Pos2> {
+        let c = self
+            .scene
+            .images
+            .get(image)?
+            .camera
+            .camera_from_world
+            .center_in_world();
+        self.view3d.screen_pos(glam::DVec3::new(c.x, c.y, c.z))
+    }
+
     /// Where image pixel `pixel` of the current photo was drawn in the last frame.
     pub fn screen_pos_of_pixel(&self, pixel: [f32; 2]) -> Option<egui::Pos2> {
         self.view.screen_pos(pixel)

@@ -1,0 +1,158 @@
+//! The 3D view through the real app: a hovered point is the one drawn under the cursor,
+//! clicking a camera frustum opens its photo, and a Ctrl+drag lasso relabels exactly the
+//! points drawn inside it, undoably.
+
+use std::time::Duration;
+
+use ashlar::model::LabelSource;
+use ashlar::model::labels::class_id;
+use ashlar::ui::AshlarApp;
+use egui::{Event, Modifiers, PointerButton, Pos2, Rect};
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+
+use super::support::{self, run_until};
+
+/// Opens the tiny demo and renders one frame (the frame the pick buffer holds).
+fn opened_demo(name: &str) -> (Harness<'static, AshlarApp>, Rect) {
+    let dir = support::temp_dir(name);
+    let mut harness = support::harness(support::options(Some(dir.join("demo"))));
+    harness.run();
+    harness.get_by_label("Open the demo scene").click();
+    run_until(
+        &mut harness,
+        "the demo scene",
+        Duration::from_secs(300),
+        |app| app.workspace().is_some(),
+    );
+    harness.render().unwrap();
+    let rect = harness
+        .get_by_role_and_label(egui::accesskit::Role::Canvas, "3D view")
+        .rect();
+    (harness, rect)
+}
+
+/// Positions on a grid over `rect`, `step` points apart.
+fn grid(rect: Rect, step: f32) -> impl Iterator<Item = Pos2> {
+    let (nx, ny) = (
+        (rect.width() / step) as usize,
+        (rect.height() / step) as usize,
+    );
+    (1..ny).flat_map(move |j| {
+        (1..nx).map(move |i| rect.min + egui::vec2(i as f32 * step, j as f32 * step))
+    })
+}
+
+fn button(harness: &Harness<'static, AshlarApp>, pos: Pos2, pressed: bool, modifiers: Modifiers) {
+    harness.event(Event::PointerButton {
+        pos,
+        button: PointerButton::Primary,
+        pressed,
+        modifiers,
+    });
+}
+
+#[test]
+fn hover_picks_the_drawn_point_and_a_frustum_click_opens_its_photo() {
+    let (mut harness, rect) = opened_demo("view3d-pick");
+    let found = grid(rect.shrink(20.0), 10.0).find_map(|pos| {
+        harness.hover_at(pos);
+        harness.step();
+        let ws = harness.state().workspace().unwrap();
+        ws.hovered_point().map(|p| (pos, p))
+    });
+    let (pos, point) = found.expect("some point of the demo cloud is under the pointer");
+    let drawn = harness
+        .state()
+        .workspace()
+        .unwrap()
+        .screen_pos_in_3d(point as usize)
+        .unwrap();
+    // A 2-pixel splat: its centre is within a few pixels of the pixel it covers.
+    assert!(
+        drawn.distance(pos) < 3.0,
+        "point {point} drawn at {drawn:?}, picked at {pos:?}"
+    );
+
+    // A camera other than the open photo's, whose centre is in view.
+    let (current, images) = {
+        let ws = harness.state().workspace().unwrap();
+        (ws.current_image(), ws.scene().images.len())
+    };
+    let (k, apex) = (0..images)
+        .filter(|&k| k != current)
+        .find_map(|k| {
+            let at = harness.state().workspace()?.camera_screen_pos_in_3d(k)?;
+            rect.shrink(4.0).contains(at).then_some((k, at))
+        })
+        .expect("a camera of the demo is in view");
+    // The frustum's edges meet at the apex: hover near it until the pick buffer reports
+    // that camera, then click there.
+    let at = (-4..=4)
+        .flat_map(|dy| (-4..=4).map(move |dx| apex + egui::vec2(dx as f32, dy as f32)))
+        .find(|&at| {
+            harness.hover_at(at);
+            harness.step();
+            harness.state().workspace().unwrap().hovered_camera() == Some(k)
+        })
+        .unwrap_or_else(|| panic!("camera {k}'s frustum is drawn at its apex {apex:?}"));
+    button(&harness, at, true, Modifiers::NONE);
+    button(&harness, at, false, Modifiers::NONE);
+    harness.run_steps(3);
+    assert_eq!(harness.state().workspace().unwrap().current_image(), k);
+}
+
+#[test]
+fn a_lasso_relabels_the_points_drawn_inside_and_undo_restores_them() {
+    let (mut harness, rect) = opened_demo("view3d-lasso");
+    let before = harness.state().workspace().unwrap().document().clone();
+    let lasso = Rect::from_center_size(rect.center(), rect.size() * 0.4);
+    let corners = [
+        lasso.left_top(),
+        lasso.right_top(),
+        lasso.right_bottom(),
+        lasso.left_bottom(),
+        lasso.left_top(),
+    ];
+    harness.event(Event::ModifiersChanged(Modifiers::COMMAND));
+    harness.event(Event::PointerMoved(corners[0]));
+    button(&harness, corners[0], true, Modifiers::COMMAND);
+    for pair in corners.windows(2) {
+        for t in 1..=20 {
+            let at = pair[0].lerp(pair[1], t as f32 / 20.0);
+            harness.event(Event::PointerMoved(at));
+        }
+    }
+    button(&harness, corners[0], false, Modifiers::COMMAND);
+    harness.event(Event::ModifiersChanged(Modifiers::NONE));
+    harness.run_steps(3);
+
+    let ws = harness.state().workspace().unwrap();
+    let labels = &ws.document().point_labels;
+    let relabelled: Vec<usize> = (0..labels.class.len())
+        .filter(|&i| labels.class[i] != before.point_labels.class[i])
+        .collect();
+    assert!(
+        relabelled.len() > 100,
+        "{} points relabelled",
+        relabelled.len()
+    );
+    for &i in &relabelled {
+        assert_eq!(labels.class[i], class_id::LICHEN);
+        assert_eq!(labels.source[i], LabelSource::Manual);
+        let at = ws.screen_pos_in_3d(i).unwrap();
+        assert!(lasso.expand(2.0).contains(at), "point {i} at {at:?}");
+    }
+    // Points well inside the lasso were all taken.
+    let inner = lasso.shrink(6.0);
+    let missed = (0..labels.class.len())
+        .filter(|&i| ws.screen_pos_in_3d(i).is_some_and(|p| inner.contains(p)))
+        .filter(|&i| labels.class[i] != class_id::LICHEN)
+        .count();
+    assert_eq!(missed, 0);
+    assert!(ws.dirty);
+
+    harness.key_press_modifiers(Modifiers::COMMAND, egui::Key::Z);
+    harness.run_steps(2);
+    assert_eq!(harness.state().workspace().unwrap().document(), &before);
+}
