@@ -19,12 +19,21 @@ pub fn run(args: &OpenArgs) -> anyhow::Result<()> {
     launch(Some(&args.path))
 }
 
-/// Opens the app on `path`, or (without one) on the most recent scene or the start screen.
+/// Opens the app on `path`, or (without one) on the most recent scene — unless a crashed
+/// session left an autosave, which the start screen then offers to recover.
 #[cfg(feature = "app")]
 pub fn launch(path: Option<&Path>) -> anyhow::Result<()> {
+    use crate::io::project::Autosave;
     use crate::ui::{AppOptions, OpenRequest, settings::Settings};
     let mut options = AppOptions::default();
     let last = || {
+        let crashed = options
+            .autosave_dir
+            .as_ref()
+            .is_some_and(|dir| !Autosave::new(dir).find_recoverable_autosaves().is_empty());
+        if crashed {
+            return None;
+        }
         let settings = Settings::load(&Settings::default_path()?);
         settings.recent.into_iter().find(|p| p.exists())
     };

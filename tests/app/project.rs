@@ -1,12 +1,15 @@
 //! Projects through the real app: save (as the Save-as dialog would, then Ctrl+S), open
-//! the project folder in a fresh app, and get exactly the same labels back.
+//! the project folder in a fresh app, and get exactly the same labels back; recover a
+//! crashed session's autosave from the start screen.
 
 use std::path::Path;
 use std::time::Duration;
 
+use ashlar::io::project::{Autosave, AutosaveKey};
 use ashlar::ui::OpenRequest;
 use ashlar::ui::document::Document;
 use egui::Modifiers;
+use egui_kittest::kittest::Queryable;
 
 use super::support::{self, run_until};
 
@@ -53,4 +56,46 @@ pub fn save_and_reopen(
     assert_eq!(ws.project_path.as_deref(), Some(target.as_path()));
     assert!(!ws.dirty);
     assert_eq!(ws.document(), expected, "save → load round trip");
+    recover_autosave(
+        &reopened.state().workspace().unwrap().project(),
+        dir,
+        expected,
+    );
+}
+
+/// A crashed session's autosave of `project` is offered on the start screen; recovering
+/// it restores `expected`, and the recovered session takes that autosave over, so after a
+/// clean exit it is not offered again.
+fn recover_autosave(project: &ashlar::model::Project, dir: &Path, expected: &Document) {
+    let store = Autosave::new(dir.join("autosave"));
+    // Written without a session lock: exactly what a crashed session leaves behind.
+    store
+        .write_autosave(&AutosaveKey::new_unsaved(), project)
+        .unwrap();
+    let mut options = support::options(None);
+    options.autosave_dir = Some(store.root().to_path_buf());
+    let mut harness = support::harness(options);
+    harness.run();
+    harness
+        .get_by_label_contains("Recover an unsaved project")
+        .click();
+    run_until(
+        &mut harness,
+        "the recovered autosave",
+        Duration::from_secs(120),
+        |app| app.workspace().is_some(),
+    );
+    let ws = harness.state_mut().workspace_mut().unwrap();
+    assert_eq!(ws.document(), expected, "autosave → recover round trip");
+    assert!(ws.dirty, "recovered work is unsaved");
+    assert!(
+        store.find_recoverable_autosaves().is_empty(),
+        "the running session holds the recovered autosave"
+    );
+    ws.clear_autosave();
+    assert!(store.find_recoverable_autosaves().is_empty());
+    assert!(
+        std::fs::read_dir(store.root()).unwrap().next().is_none(),
+        "a clean exit leaves no autosave behind"
+    );
 }

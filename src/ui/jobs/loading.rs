@@ -12,7 +12,7 @@ use std::sync::mpsc::{Receiver, channel};
 use image::RgbImage;
 
 use crate::demo::{DemoParams, Progress, generate};
-use crate::io::project::{RecoverableAutosave, load_project};
+use crate::io::project::{AutosaveKey, RecoverableAutosave, load_project};
 use crate::io::scene::{SceneOverrides, load_scene};
 use crate::model::{Project, Scene, SceneSource};
 use crate::ui::document::Document;
@@ -55,8 +55,9 @@ pub struct OpenedProject {
     pub growth: GrowthControls,
     /// Its folder (`None` for a recovered project never saved).
     pub path: Option<PathBuf>,
-    /// Whether it holds unsaved work (a recovered autosave).
-    pub dirty: bool,
+    /// The autosave it was recovered from: the session keeps writing (and finally
+    /// clears) that one instead of leaving it to be offered again.
+    pub recovered: Option<AutosaveKey>,
 }
 
 /// An opened scene with what the workspace needs at once.
@@ -142,7 +143,7 @@ fn load(request: &OpenRequest, report: &mut dyn FnMut(&str, f32)) -> Result<Load
         OpenRequest::Scene(path) if path.join("project.json").is_file() => {
             report("reading the project", 0.0);
             let project = load_project(path).map_err(|e| e.to_string())?;
-            open_project(&project, Some(path.clone()), false, report)
+            open_project(&project, Some(path.clone()), None, report)
         }
         OpenRequest::Scene(path) => {
             let source = SceneSource::Folder(canonical(path));
@@ -151,7 +152,12 @@ fn load(request: &OpenRequest, report: &mut dyn FnMut(&str, f32)) -> Result<Load
         OpenRequest::Recover(autosave) => {
             report("reading the autosave", 0.0);
             let project = autosave.load().map_err(|e| e.to_string())?;
-            open_project(&project, autosave.project_hint.clone(), true, report)
+            open_project(
+                &project,
+                autosave.project_hint.clone(),
+                Some(autosave.key.clone()),
+                report,
+            )
         }
         OpenRequest::Demo(params) => {
             // A demo in the cache is recorded by its parameters (regenerated anywhere);
@@ -197,7 +203,7 @@ fn demo_scene(params: &DemoParams, report: &mut dyn FnMut(&str, f32)) -> Result<
 fn open_project(
     project: &Project,
     path: Option<PathBuf>,
-    dirty: bool,
+    recovered: Option<AutosaveKey>,
     report: &mut dyn FnMut(&str, f32),
 ) -> Result<LoadedScene, String> {
     let mut loaded = match &project.scene_source {
@@ -230,7 +236,7 @@ fn open_project(
         document,
         growth,
         path,
-        dirty,
+        recovered,
     });
     Ok(loaded)
 }

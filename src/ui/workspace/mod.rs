@@ -119,8 +119,9 @@ impl Workspace {
             )
         });
         let project_path = project.as_ref().and_then(|p| p.path.clone());
+        let recovered = project.as_ref().and_then(|p| p.recovered.clone());
         let mut ws = Self {
-            autosave: AutosaveState::new(autosave, project_path.as_deref()),
+            autosave: AutosaveState::new(autosave, recovered, project_path.as_deref()),
             source,
             doc: Document::new(scene.images.len(), points),
             view3d,
@@ -149,7 +150,7 @@ impl Workspace {
         if let Some(project) = project {
             ws.doc = project.document;
             ws.panel.controls = project.growth;
-            ws.dirty = project.dirty;
+            ws.dirty = project.recovered.is_some();
             ws.project_path = project_path;
             ws.view3d
                 .labels_changed(Some(0..ws.doc.point_labels.class.len()));
@@ -307,7 +308,7 @@ impl Workspace {
         let ctx = ui.ctx().clone();
         self.poll_workers(&ctx);
         self.handle_keys(&ctx);
-        self.autosave_tick();
+        self.autosave_tick(&ctx);
         let before = (self.tools.clone(), self.active_class);
 
         egui::Panel::bottom("status").show(ui, |ui| {

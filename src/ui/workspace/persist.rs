@@ -30,9 +30,11 @@ pub struct AutosaveState {
 }
 
 impl AutosaveState {
-    /// Autosaves for a project at `project` (or a new unsaved one).
-    pub fn new(store: Option<Autosave>, project: Option<&Path>) -> Self {
-        let key = project.map_or_else(AutosaveKey::new_unsaved, AutosaveKey::for_project);
+    /// Autosaves under `key`, else for a project at `project` (or a new unsaved one).
+    pub fn new(store: Option<Autosave>, key: Option<AutosaveKey>, project: Option<&Path>) -> Self {
+        let key = key.unwrap_or_else(|| {
+            project.map_or_else(AutosaveKey::new_unsaved, AutosaveKey::for_project)
+        });
         let lock = store.as_ref().and_then(|s| s.lock_session(&key).ok());
         Self {
             store,
@@ -65,7 +67,7 @@ impl Workspace {
         if let Some(store) = &self.autosave.store {
             let _ = store.clear_autosave(&self.autosave.key);
         }
-        self.autosave = AutosaveState::new(self.autosave.store.take(), Some(&dir));
+        self.autosave = AutosaveState::new(self.autosave.store.take(), None, Some(&dir));
         self.status = format!("saved {}", dir.display());
         self.project_path = Some(dir);
         self.dirty = false;
@@ -88,9 +90,15 @@ impl Workspace {
         }
     }
 
-    /// Writes an autosave snapshot when due.
-    pub(super) fn autosave_tick(&mut self) {
-        if !self.dirty || self.autosave.last.elapsed() < AUTOSAVE_EVERY {
+    /// Writes an autosave snapshot when due, and wakes the UI when the next one is (an
+    /// idle window does not repaint by itself).
+    pub(super) fn autosave_tick(&mut self, ctx: &egui::Context) {
+        if !self.dirty {
+            return;
+        }
+        let elapsed = self.autosave.last.elapsed();
+        if elapsed < AUTOSAVE_EVERY {
+            ctx.request_repaint_after(AUTOSAVE_EVERY - elapsed);
             return;
         }
         self.autosave.last = Instant::now();
