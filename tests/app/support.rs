@@ -42,8 +42,14 @@ pub fn options(demo_dir: Option<PathBuf>) -> AppOptions {
 
 /// The real app in a kittest harness on wgpu.
 pub fn harness(options: AppOptions) -> Harness<'static, AshlarApp> {
+    harness_at(options, 1.0)
+}
+
+/// The real app at a display scale of `pixels_per_point` (2.0: a 200 % display).
+pub fn harness_at(options: AppOptions, pixels_per_point: f32) -> Harness<'static, AshlarApp> {
     Harness::builder()
         .with_size(SIZE)
+        .with_pixels_per_point(pixels_per_point)
         .wgpu()
         .build_eframe(move |cc| AshlarApp::new(cc, options))
 }

@@ -13,10 +13,12 @@ use egui_kittest::kittest::Queryable;
 
 use super::support::{self, run_until};
 
-/// Opens the tiny demo and renders one frame (the frame the pick buffer holds).
-fn opened_demo(name: &str) -> (Harness<'static, AshlarApp>, Rect) {
+/// Opens the tiny demo at display scale `pixels_per_point` and renders one frame (the
+/// frame the pick buffer holds).
+fn opened_demo(name: &str, pixels_per_point: f32) -> (Harness<'static, AshlarApp>, Rect) {
     let dir = support::temp_dir(name);
-    let mut harness = support::harness(support::options(Some(dir.join("demo"))));
+    let options = support::options(Some(dir.join("demo")));
+    let mut harness = support::harness_at(options, pixels_per_point);
     harness.run();
     harness.get_by_label("Open the demo scene").click();
     run_until(
@@ -54,7 +56,18 @@ fn button(harness: &Harness<'static, AshlarApp>, pos: Pos2, pressed: bool, modif
 
 #[test]
 fn hover_picks_the_drawn_point_and_a_frustum_click_opens_its_photo() {
-    let (mut harness, rect) = opened_demo("view3d-pick");
+    hover_and_frustum_click(1.0);
+}
+
+/// At 200 % the view's physical pixels are twice its points: picks must convert.
+#[test]
+fn hover_and_frustum_click_work_at_200_percent() {
+    hover_and_frustum_click(2.0);
+}
+
+fn hover_and_frustum_click(pixels_per_point: f32) {
+    let name = format!("view3d-pick-{pixels_per_point}");
+    let (mut harness, rect) = opened_demo(&name, pixels_per_point);
     let found = grid(rect.shrink(20.0), 10.0).find_map(|pos| {
         harness.hover_at(pos);
         harness.step();
@@ -102,9 +115,10 @@ fn hover_picks_the_drawn_point_and_a_frustum_click_opens_its_photo() {
     assert_eq!(harness.state().workspace().unwrap().current_image(), k);
 }
 
+/// Run at 200 %, so the lasso's points → pixels conversion is exercised too.
 #[test]
 fn a_lasso_relabels_the_points_drawn_inside_and_undo_restores_them() {
-    let (mut harness, rect) = opened_demo("view3d-lasso");
+    let (mut harness, rect) = opened_demo("view3d-lasso", 2.0);
     let before = harness.state().workspace().unwrap().document().clone();
     let lasso = Rect::from_center_size(rect.center(), rect.size() * 0.4);
     let corners = [
