@@ -1,11 +1,13 @@
-//! Projects through the real app: save (as the Save-as dialog would, then Ctrl+S), open
-//! the project folder in a fresh app, and get exactly the same labels back; recover a
+//! Projects through the real app: save (as the Save-as dialog would, then Ctrl+S), export
+//! the annotated cloud, open the project folder in a fresh app, and get exactly the same labels back; recover a
 //! crashed session's autosave from the start screen.
 
 use std::path::Path;
 use std::time::Duration;
 
+use ashlar::export::ExportFormat;
 use ashlar::io::project::{Autosave, AutosaveKey};
+use ashlar::io::read_point_cloud;
 use ashlar::ui::OpenRequest;
 use ashlar::ui::document::Document;
 use egui::Modifiers;
@@ -42,6 +44,13 @@ pub fn save_and_reopen(
     let ws = harness.state().workspace().unwrap();
     assert!(!ws.dirty, "Ctrl+S saved: {}", ws.status);
     assert_eq!(ws.document(), expected);
+
+    // Project → Export → annotated cloud (PLY), once the dialog has chosen the file.
+    let ply = dir.join("labels.ply");
+    assert_eq!(ws.export_to(ExportFormat::Ply, &ply), Ok(1));
+    let exported = read_point_cloud(&ply, &ws.scene().labels).unwrap();
+    assert_eq!(exported.labels.class, expected.point_labels.class);
+    assert_eq!(exported.labels.source, expected.point_labels.source);
 
     let mut options = support::options(None);
     options.open = Some(OpenRequest::Scene(target.clone()));

@@ -129,12 +129,19 @@ impl Workspace {
             ExportFormat::Coco => dialog.set_file_name(format!("{stem}.json")).save_file(),
             ExportFormat::Split | ExportFormat::Masks => dialog.pick_folder(),
         };
-        let Some(target) = target else {
-            return;
-        };
-        self.status = match export_project(&self.project(), Some(&self.scene), format, &target) {
-            Ok(files) => format!("exported {} file(s) to {}", files.len(), target.display()),
-            Err(e) => format!("export failed: {e}"),
-        };
+        if let Some(target) = target {
+            self.status = match self.export_to(format, &target) {
+                Ok(files) => format!("exported {files} file(s) to {}", target.display()),
+                Err(e) => format!("export failed: {e}"),
+            };
+        }
+    }
+
+    /// Exports in `format` to `target` (what the Export menu does once a place is
+    /// chosen); returns how many files were written.
+    pub fn export_to(&self, format: ExportFormat, target: &Path) -> Result<usize, String> {
+        export_project(&self.project(), Some(&self.scene), format, target)
+            .map(|files| files.len())
+            .map_err(|e| e.to_string())
     }
 }
