@@ -28,6 +28,9 @@ pub fn ui(ctx: &egui::Context, open: &mut bool) {
                 ui.monospace("3D: left / right drag, W A S D");
                 ui.label("orbit / pan, fly");
                 ui.end_row();
+                ui.monospace("3D: hover, click a camera");
+                ui.label("crosshair at the point's pixel in the photo / open that photo");
+                ui.end_row();
                 ui.monospace("3D: Ctrl+drag, Ctrl+Shift+drag");
                 ui.label("lasso: relabel points as the class / clear them");
                 ui.end_row();
