@@ -170,3 +170,46 @@ fn a_lasso_relabels_the_points_drawn_inside_and_undo_restores_them() {
     harness.run_steps(2);
     assert_eq!(harness.state().workspace().unwrap().document(), &before);
 }
+
+#[test]
+fn dragging_orbits_and_the_wheel_zooms_the_3d_view() {
+    let (mut harness, rect) = opened_demo("view3d-navigate", 1.0);
+    let centre = rect.center();
+    let drawn =
+        |h: &Harness<'static, AshlarApp>| h.state().workspace().unwrap().screen_pos_in_3d(0);
+    let before = drawn(&harness).unwrap();
+    harness.event(Event::PointerMoved(centre));
+    button(&harness, centre, true, Modifiers::NONE);
+    for t in 1..=10 {
+        harness.event(Event::PointerMoved(
+            centre + egui::vec2(6.0 * t as f32, 0.0),
+        ));
+    }
+    button(
+        &harness,
+        centre + egui::vec2(60.0, 0.0),
+        false,
+        Modifiers::NONE,
+    );
+    harness.run_steps(2);
+    let orbited = drawn(&harness).unwrap();
+    assert!(
+        orbited.distance(before) > 5.0,
+        "a 60-point drag moves point 0 on screen: {before:?} → {orbited:?}"
+    );
+    // Wheel up zooms in: points move away from the view's centre.
+    let off_centre = |p: Pos2| (p - centre).length();
+    harness.event(Event::MouseWheel {
+        unit: egui::MouseWheelUnit::Point,
+        delta: egui::vec2(0.0, 200.0),
+        modifiers: Modifiers::NONE,
+        phase: egui::TouchPhase::Move,
+        source: egui::MouseWheelSource::Wheel,
+    });
+    harness.run_steps(10);
+    let zoomed = drawn(&harness).unwrap();
+    assert!(
+        off_centre(zoomed) > off_centre(orbited),
+        "zooming in: {orbited:?} → {zoomed:?}"
+    );
+}
