@@ -3,7 +3,8 @@
 //! Layers point one way (see `STYLE.md`):
 //! `model` (plain data and camera math) ← `io` (file formats) and `algo` (CPU algorithms)
 //! ← `demo` (the synthetic scene with ground truth) and `export` (project exports)
-//! ← `render` (wgpu, feature `gpu`) ← `cli` (the command line).
+//! ← `render` (wgpu, feature `gpu`) ← `cli` (the command line) and `ui` (the desktop app,
+//! feature `app`; the only place egui meets `render`).
 
 pub mod algo;
 pub mod cli;
@@ -15,3 +16,5 @@ pub mod io;
 pub mod model;
 #[cfg(feature = "gpu")]
 pub mod render;
+#[cfg(feature = "app")]
+pub mod ui;

@@ -6,6 +6,7 @@ pub mod damage;
 pub mod demo;
 pub mod export;
 pub mod info;
+pub mod open;
 pub mod propagate;
 pub mod render;
 pub mod scene_args;
@@ -30,7 +31,7 @@ pub enum Command {
     /// Summarize a scene: images, cameras, camera models, points, triangles, bounds, GSD.
     Info(info::InfoArgs),
     /// Open a scene or project in the app.
-    Open(PendingArgs),
+    Open(open::OpenArgs),
     /// Generate the built-in synthetic heritage scene with ground truth.
     Demo(demo::DemoArgs),
     /// Project image masks into the point cloud and grow the labels.
@@ -84,11 +85,10 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Damage(args)) => damage::run(&args),
         Some(Command::Propagate(args)) => propagate::run(&args),
         Some(Command::Segment(args)) => segment::run(&args),
+        Some(Command::Open(args)) => open::run(&args),
         Some(Command::Render(args)) => render::run(&args),
         Some(Command::Export(args)) => export::run(&args),
         Some(other) => anyhow::bail!("`ashlar {}` is not implemented yet", other.name()),
-        None => anyhow::bail!(
-            "the desktop app is not implemented yet; try `ashlar info SCENE` or `ashlar --help`"
-        ),
+        None => open::launch(None),
     }
 }

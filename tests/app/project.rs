@@ -1,0 +1,110 @@
+//! Projects through the real app: save (as the Save-as dialog would, then Ctrl+S), export
+//! the annotated cloud, open the project folder in a fresh app, and get exactly the same labels back; recover a
+//! crashed session's autosave from the start screen.
+
+use std::path::Path;
+use std::time::Duration;
+
+use ashlar::export::ExportFormat;
+use ashlar::io::project::{Autosave, AutosaveKey};
+use ashlar::io::read_point_cloud;
+use ashlar::ui::OpenRequest;
+use ashlar::ui::document::Document;
+use egui::Modifiers;
+use egui_kittest::kittest::Queryable;
+
+use super::support::{self, run_until};
+
+/// Saves the open workspace as `dir/demo.ashlar`, then checks that Ctrl+S saves again
+/// after an edit, and that a new app opening the folder holds `expected` exactly.
+pub fn save_and_reopen(
+    harness: &mut egui_kittest::Harness<'static, ashlar::ui::AshlarApp>,
+    dir: &Path,
+    expected: &Document,
+) {
+    let target = dir.join("demo.ashlar");
+    {
+        let ws = harness.state_mut().workspace_mut().unwrap();
+        assert!(ws.dirty, "labels were edited since opening");
+        // "Save as…" asks for the folder with a native dialog, then does exactly this.
+        ws.save_to(&target).unwrap();
+        assert!(!ws.dirty);
+        assert_eq!(ws.project_path.as_deref(), Some(target.as_path()));
+    }
+    assert!(target.join("project.json").is_file());
+
+    // An edit and its undo make the project dirty again; Ctrl+S writes it in place.
+    harness.key_press_modifiers(Modifiers::COMMAND, egui::Key::Z);
+    harness.run_steps(2);
+    harness.key_press_modifiers(Modifiers::COMMAND | Modifiers::SHIFT, egui::Key::Z);
+    harness.run_steps(2);
+    assert!(harness.state().workspace().unwrap().dirty);
+    harness.key_press_modifiers(Modifiers::COMMAND, egui::Key::S);
+    harness.run_steps(2);
+    let ws = harness.state().workspace().unwrap();
+    assert!(!ws.dirty, "Ctrl+S saved: {}", ws.status);
+    assert_eq!(ws.document(), expected);
+
+    // Project → Export → annotated cloud (PLY), once the dialog has chosen the file.
+    let ply = dir.join("labels.ply");
+    assert_eq!(ws.export_to(ExportFormat::Ply, &ply), Ok(1));
+    let exported = read_point_cloud(&ply, &ws.scene().labels).unwrap();
+    assert_eq!(exported.labels.class, expected.point_labels.class);
+    assert_eq!(exported.labels.source, expected.point_labels.source);
+
+    let mut options = support::options(None);
+    options.open = Some(OpenRequest::Scene(target.clone()));
+    let mut reopened = support::harness(options);
+    run_until(
+        &mut reopened,
+        "the saved project",
+        Duration::from_secs(120),
+        |app| app.workspace().is_some(),
+    );
+    let ws = reopened.state().workspace().unwrap();
+    assert_eq!(ws.project_path.as_deref(), Some(target.as_path()));
+    assert!(!ws.dirty);
+    assert_eq!(ws.document(), expected, "save → load round trip");
+    recover_autosave(
+        &reopened.state().workspace().unwrap().project(),
+        dir,
+        expected,
+    );
+}
+
+/// A crashed session's autosave of `project` is offered on the start screen; recovering
+/// it restores `expected`, and the recovered session takes that autosave over, so after a
+/// clean exit it is not offered again.
+fn recover_autosave(project: &ashlar::model::Project, dir: &Path, expected: &Document) {
+    let store = Autosave::new(dir.join("autosave"));
+    // Written without a session lock: exactly what a crashed session leaves behind.
+    store
+        .write_autosave(&AutosaveKey::new_unsaved(), project)
+        .unwrap();
+    let mut options = support::options(None);
+    options.autosave_dir = Some(store.root().to_path_buf());
+    let mut harness = support::harness(options);
+    harness.run();
+    harness
+        .get_by_label_contains("Recover an unsaved project")
+        .click();
+    run_until(
+        &mut harness,
+        "the recovered autosave",
+        Duration::from_secs(120),
+        |app| app.workspace().is_some(),
+    );
+    let ws = harness.state_mut().workspace_mut().unwrap();
+    assert_eq!(ws.document(), expected, "autosave → recover round trip");
+    assert!(ws.dirty, "recovered work is unsaved");
+    assert!(
+        store.find_recoverable_autosaves().is_empty(),
+        "the running session holds the recovered autosave"
+    );
+    ws.clear_autosave();
+    assert!(store.find_recoverable_autosaves().is_empty());
+    assert!(
+        std::fs::read_dir(store.root()).unwrap().next().is_none(),
+        "a clean exit leaves no autosave behind"
+    );
+}
