@@ -1,21 +1,6 @@
 // The base of each camera frustum as a quad textured with the photo's thumbnail
 // (one layer of a texture array per camera). Clicking it picks the camera.
-
-struct Frame {
-    clip_from_world: mat4x4<f32>,
-    view_from_world: mat4x4<f32>,
-    viewport_px: vec2<f32>,
-    point_size: f32,
-    point_size_is_world: u32,
-    color_mode: u32,
-    round_points: u32,
-    highlight_point: u32,
-    selected_camera: u32,
-    proj_scale_y: f32,
-    mesh_lit: u32,
-    pad0: u32,
-    pad1: u32,
-}
+// `frame.wgsl` is prepended: `Frame`, `frame`, the MODE_* and ID_* codes.
 
 struct Quad {
     corners: array<vec4<f32>, 4>,
@@ -25,7 +10,6 @@ struct Quad {
     pad1: u32,
 }
 
-@group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> quads: array<Quad>;
 @group(0) @binding(2) var thumbnails: texture_2d_array<f32>;
 @group(0) @binding(3) var thumbnail_sampler: sampler;

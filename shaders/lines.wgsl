@@ -1,21 +1,6 @@
 // World-space line segments drawn as screen-space quads of constant pixel width
 // (camera frustum edges, selections). Depth-tested like the geometry.
-
-struct Frame {
-    clip_from_world: mat4x4<f32>,
-    view_from_world: mat4x4<f32>,
-    viewport_px: vec2<f32>,
-    point_size: f32,
-    point_size_is_world: u32,
-    color_mode: u32,
-    round_points: u32,
-    highlight_point: u32,
-    selected_camera: u32,
-    proj_scale_y: f32,
-    mesh_lit: u32,
-    pad0: u32,
-    pad1: u32,
-}
+// `frame.wgsl` is prepended: `Frame`, `frame`, the MODE_* and ID_* codes.
 
 struct Segment {
     a: vec3<f32>,
@@ -24,10 +9,8 @@ struct Segment {
     id: u32,
 }
 
-const ID_CAMERA: u32 = 0xC0000000u;
 const WIDTH_PX: f32 = 1.5;
 
-@group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> segments: array<Segment>;
 
 struct VertexOut {

@@ -1,22 +1,7 @@
 // Screen-space markers at world positions, drawn over the scene (no depth test): prompt
 // points (disc, cross), selections (ring) and ghost markers for missing objects
 // (translucent dashed ring).
-
-struct Frame {
-    clip_from_world: mat4x4<f32>,
-    view_from_world: mat4x4<f32>,
-    viewport_px: vec2<f32>,
-    point_size: f32,
-    point_size_is_world: u32,
-    color_mode: u32,
-    round_points: u32,
-    highlight_point: u32,
-    selected_camera: u32,
-    proj_scale_y: f32,
-    mesh_lit: u32,
-    pad0: u32,
-    pad1: u32,
-}
+// `frame.wgsl` is prepended: `Frame`, `frame`, the MODE_* and ID_* codes.
 
 struct Marker {
     position: vec3<f32>,
@@ -32,7 +17,6 @@ const SHAPE_RING: u32 = 1u;
 const SHAPE_CROSS: u32 = 2u;
 const SHAPE_GHOST: u32 = 3u;
 
-@group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> markers: array<Marker>;
 
 struct VertexOut {

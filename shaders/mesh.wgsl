@@ -1,29 +1,8 @@
 // Triangle mesh by vertex pulling: vertex v of the draw is corner v % 3 of triangle v / 3,
 // so the shader sees all three corners (face normal without derivatives) and the
 // triangle's own labels. Colours: per-vertex RGB, or per-triangle class / instance.
+// `frame.wgsl` is prepended: `Frame`, `frame`, the MODE_* and ID_* codes.
 
-struct Frame {
-    clip_from_world: mat4x4<f32>,
-    view_from_world: mat4x4<f32>,
-    viewport_px: vec2<f32>,
-    point_size: f32,
-    point_size_is_world: u32,
-    color_mode: u32,
-    round_points: u32,
-    highlight_point: u32,
-    selected_camera: u32,
-    proj_scale_y: f32,
-    mesh_lit: u32,
-    pad0: u32,
-    pad1: u32,
-}
-
-const MODE_CLASS: u32 = 1u;
-const MODE_INSTANCE: u32 = 2u;
-const MODE_NORMAL: u32 = 5u;
-const ID_TRIANGLE: u32 = 0x80000000u;
-
-@group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> positions: array<f32>;
 @group(0) @binding(2) var<storage, read> indices: array<u32>;
 // rgba8 per vertex (grey when the mesh has no colours).

@@ -3,32 +3,8 @@
 // pixels or metres, round or square, depth-tested at the point's own depth. Positions,
 // appearance and labels are read from storage buffers ("vertex pulling"), so the buffers
 // are uploaded once and label ranges can be rewritten in place.
+// `frame.wgsl` is prepended: `Frame`, `frame`, the MODE_* and ID_* codes.
 
-struct Frame {
-    clip_from_world: mat4x4<f32>,
-    view_from_world: mat4x4<f32>,
-    viewport_px: vec2<f32>,
-    point_size: f32,
-    point_size_is_world: u32,
-    color_mode: u32,
-    round_points: u32,
-    highlight_point: u32,
-    selected_camera: u32,
-    proj_scale_y: f32,
-    mesh_lit: u32,
-    pad0: u32,
-    pad1: u32,
-}
-
-const MODE_CLASS: u32 = 1u;
-const MODE_INSTANCE: u32 = 2u;
-const MODE_SOURCE: u32 = 3u;
-const MODE_CONFIDENCE: u32 = 4u;
-const MODE_NORMAL: u32 = 5u;
-// Id buffer: kind in the top two bits, index below.
-const ID_POINT: u32 = 0x40000000u;
-
-@group(0) @binding(0) var<uniform> frame: Frame;
 // xyz per point, relative to the scene origin.
 @group(0) @binding(1) var<storage, read> positions: array<f32>;
 // (rgba8 colour, snorm8 normal) per point.

@@ -12,8 +12,8 @@ use image::RgbaImage;
 use super::gpu_types::{QuadGpu, SegmentGpu, pack_rgba};
 use super::pick::ID_CAMERA;
 use super::pipeline_util::{
-    Pass3d, bind_group, buffer_init, layout, pipeline_3d, shader, storage_entry, texture_entry,
-    uniform_entry,
+    Pass3d, bind_group, buffer_init, frame_shader, layout, pipeline_3d, storage_entry,
+    texture_entry, uniform_entry,
 };
 use super::scene_data::{SceneCamera, THUMBNAIL_SIDE};
 use crate::model::{Camera, CameraModel};
@@ -136,7 +136,7 @@ impl FrustaRenderer {
                 },
             ],
         );
-        let module = shader(device, "frusta", include_str!("../../shaders/frusta.wgsl"));
+        let module = frame_shader(device, "frusta", include_str!("../../shaders/frusta.wgsl"));
         let pipeline = pipeline_3d(device, "frusta", &module, &layout, &Pass3d::OPAQUE);
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("thumbnails"),

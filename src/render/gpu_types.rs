@@ -143,26 +143,36 @@ pub fn pack_rgba(c: [u8; 4]) -> u32 {
 #[cfg(test)]
 type StructSize = (&'static str, usize);
 
-/// A shader file: name, source and the GPU structs it declares.
+/// A shader file: name, source, whether `frame.wgsl` is prepended to it, and the GPU
+/// structs it declares.
 #[cfg(test)]
-type ShaderEntry = (&'static str, &'static str, &'static [StructSize]);
+type ShaderEntry = (&'static str, &'static str, bool, &'static [StructSize]);
 
 /// Every shader with the GPU structs it declares and their Rust sizes (for the naga test).
 #[cfg(test)]
 pub const SHADERS: &[ShaderEntry] = &[
     (
+        "frame.wgsl",
+        include_str!("../../shaders/frame.wgsl"),
+        false,
+        &[("Frame", size_of::<FrameUniform>())],
+    ),
+    (
         "points.wgsl",
         include_str!("../../shaders/points.wgsl"),
+        true,
         &[("Frame", size_of::<FrameUniform>())],
     ),
     (
         "mesh.wgsl",
         include_str!("../../shaders/mesh.wgsl"),
+        true,
         &[("Frame", size_of::<FrameUniform>())],
     ),
     (
         "lines.wgsl",
         include_str!("../../shaders/lines.wgsl"),
+        true,
         &[
             ("Frame", size_of::<FrameUniform>()),
             ("Segment", size_of::<SegmentGpu>()),
@@ -171,6 +181,7 @@ pub const SHADERS: &[ShaderEntry] = &[
     (
         "markers.wgsl",
         include_str!("../../shaders/markers.wgsl"),
+        true,
         &[
             ("Frame", size_of::<FrameUniform>()),
             ("Marker", size_of::<MarkerGpu>()),
@@ -179,6 +190,7 @@ pub const SHADERS: &[ShaderEntry] = &[
     (
         "frusta.wgsl",
         include_str!("../../shaders/frusta.wgsl"),
+        true,
         &[
             ("Frame", size_of::<FrameUniform>()),
             ("Quad", size_of::<QuadGpu>()),
@@ -187,11 +199,13 @@ pub const SHADERS: &[ShaderEntry] = &[
     (
         "composite.wgsl",
         include_str!("../../shaders/composite.wgsl"),
+        false,
         &[("Composite", size_of::<CompositeUniform>())],
     ),
     (
         "image_layer.wgsl",
         include_str!("../../shaders/image_layer.wgsl"),
+        false,
         &[
             ("Layer", size_of::<LayerUniform>()),
             ("ProjectedPoint", size_of::<ProjectedPointGpu>()),
@@ -220,9 +234,15 @@ mod tests {
             on_disk, registered,
             "every shader must be listed in SHADERS"
         );
-        for (name, source, structs) in SHADERS {
+        for (name, file, prepend_frame, structs) in SHADERS {
             let disk = std::fs::read_to_string(dir.join(name)).unwrap();
-            assert_eq!(&disk, source);
+            assert_eq!(&disk, file);
+            let composed = super::super::pipeline_util::with_frame(file);
+            let source = if *prepend_frame {
+                composed.as_str()
+            } else {
+                file
+            };
             let module = naga::front::wgsl::parse_str(source)
                 .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
             naga::valid::Validator::new(

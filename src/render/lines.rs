@@ -3,7 +3,8 @@
 
 use super::gpu_types::SegmentGpu;
 use super::pipeline_util::{
-    Pass3d, bind_group, buffer_init, layout, pipeline_3d, shader, storage_entry, uniform_entry,
+    Pass3d, bind_group, buffer_init, frame_shader, layout, pipeline_3d, storage_entry,
+    uniform_entry,
 };
 
 /// The line renderer and its uploaded segments.
@@ -17,7 +18,7 @@ impl LinesRenderer {
     /// Builds the pipeline.
     pub fn new(device: &wgpu::Device) -> Self {
         let layout = layout(device, "lines", &[uniform_entry(0), storage_entry(1)]);
-        let module = shader(device, "lines", include_str!("../../shaders/lines.wgsl"));
+        let module = frame_shader(device, "lines", include_str!("../../shaders/lines.wgsl"));
         let pipeline = pipeline_3d(device, "lines", &module, &layout, &Pass3d::OPAQUE);
         Self {
             layout,

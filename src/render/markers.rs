@@ -4,7 +4,7 @@
 
 use super::gpu_types::{MarkerGpu, pack_rgba};
 use super::pipeline_util::{
-    Pass3d, bind_group, layout, pipeline_3d, shader, storage_entry, uniform_entry,
+    Pass3d, bind_group, frame_shader, layout, pipeline_3d, storage_entry, uniform_entry,
 };
 use super::view::Marker;
 
@@ -20,7 +20,7 @@ impl MarkersRenderer {
     /// Builds the pipeline (alpha-blended, no depth test, does not write ids).
     pub fn new(device: &wgpu::Device) -> Self {
         let layout = layout(device, "markers", &[uniform_entry(0), storage_entry(1)]);
-        let module = shader(
+        let module = frame_shader(
             device,
             "markers",
             include_str!("../../shaders/markers.wgsl"),

@@ -4,7 +4,8 @@
 use glam::DVec3;
 
 use super::pipeline_util::{
-    Pass3d, bind_group, buffer_init, layout, pipeline_3d, shader, storage_entry, uniform_entry,
+    Pass3d, bind_group, buffer_init, frame_shader, layout, pipeline_3d, storage_entry,
+    uniform_entry,
 };
 use crate::model::Mesh;
 
@@ -36,7 +37,7 @@ impl MeshRenderer {
                 storage_entry(5),
             ],
         );
-        let module = shader(device, "mesh", include_str!("../../shaders/mesh.wgsl"));
+        let module = frame_shader(device, "mesh", include_str!("../../shaders/mesh.wgsl"));
         let pipeline = pipeline_3d(device, "mesh", &module, &layout, &Pass3d::OPAQUE);
         Self {
             layout,

@@ -93,6 +93,19 @@ pub fn shader(device: &wgpu::Device, label: &str, source: &str) -> wgpu::ShaderM
     })
 }
 
+/// `shaders/frame.wgsl`: the frame uniform and codes the 3D primitives share.
+pub const FRAME_WGSL: &str = include_str!("../../shaders/frame.wgsl");
+
+/// A 3D primitive's source with `frame.wgsl` prepended (WGSL has no include).
+pub fn with_frame(source: &str) -> String {
+    format!("{FRAME_WGSL}\n{source}")
+}
+
+/// A WGSL module of a 3D primitive (see [`with_frame`]).
+pub fn frame_shader(device: &wgpu::Device, label: &str, source: &str) -> wgpu::ShaderModule {
+    shader(device, label, &with_frame(source))
+}
+
 /// A buffer initialized with `contents`; an empty slice becomes one zero word, since
 /// storage bindings cannot be empty.
 pub fn buffer_init(
@@ -200,5 +213,29 @@ pub fn pipeline_3d(
         }),
         multiview_mask: None,
         cache: None,
+    })
+}
+
+/// A single-layer 2-D texture without mipmaps (render targets and readback surfaces).
+pub fn texture_2d(
+    device: &wgpu::Device,
+    label: &str,
+    size: [u32; 2],
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width: size[0],
+            height: size[1],
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
     })
 }

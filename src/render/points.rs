@@ -14,7 +14,8 @@ use glam::DVec3;
 
 use super::lod::draw_order;
 use super::pipeline_util::{
-    Pass3d, bind_group, buffer_init, layout, pipeline_3d, shader, storage_entry, uniform_entry,
+    Pass3d, bind_group, buffer_init, frame_shader, layout, pipeline_3d, storage_entry,
+    uniform_entry,
 };
 use crate::model::{PointCloud, PointLabels};
 
@@ -68,7 +69,7 @@ impl PointsRenderer {
                 storage_entry(5),
             ],
         );
-        let module = shader(device, "points", include_str!("../../shaders/points.wgsl"));
+        let module = frame_shader(device, "points", include_str!("../../shaders/points.wgsl"));
         let pipeline = pipeline_3d(device, "points", &module, &layout, &Pass3d::OPAQUE);
         let pixels = Pass3d {
             vertex_entry: "vs_pixel",

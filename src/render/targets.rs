@@ -1,6 +1,8 @@
 //! The renderer's offscreen targets: colour, depth (sampled by eye-dome lighting) and the
 //! id buffer (sampled by picking). Recreated only when the view size changes.
 
+use super::pipeline_util::texture_2d;
+
 /// Colour target format: the sRGB bytes of the palette and photos are stored as they are.
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 /// Depth format (also read by the composite pass).
@@ -26,22 +28,7 @@ impl Targets {
     /// Creates the three textures at `size` (at least 1 × 1).
     pub fn new(device: &wgpu::Device, size: [u32; 2]) -> Self {
         let size = [size[0].max(1), size[1].max(1)];
-        let make = |label: &str, format, usage| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d {
-                    width: size[0],
-                    height: size[1],
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
-        };
+        let make = |label: &str, format, usage| texture_2d(device, label, size, format, usage);
         let attach = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
         let color = make("ashlar colour", COLOR_FORMAT, attach);
         let depth = make("ashlar depth", DEPTH_FORMAT, attach);
