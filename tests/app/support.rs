@@ -5,6 +5,7 @@ use std::time::{Duration, Instant};
 
 use ashlar::demo::DemoParams;
 use ashlar::ui::{AppOptions, AshlarApp};
+use egui_kittest::kittest::Queryable;
 use egui_kittest::{Harness, SnapshotOptions};
 
 /// Window size of every test (small snapshots).
@@ -69,6 +70,15 @@ pub fn run_until(
         std::thread::sleep(Duration::from_millis(20));
     }
     harness.run_steps(4);
+}
+
+/// Clicks "Open the demo scene" on the start screen and steps until the workspace is up.
+pub fn open_demo(harness: &mut Harness<'static, AshlarApp>) {
+    harness.run();
+    harness.get_by_label("Open the demo scene").click();
+    run_until(harness, "the demo scene", Duration::from_secs(300), |app| {
+        app.workspace().is_some()
+    });
 }
 
 /// Compares a snapshot under `tests/snapshots/app/`. The tolerance lives only here:

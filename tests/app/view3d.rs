@@ -2,8 +2,6 @@
 //! clicking a camera frustum opens its photo, and a Ctrl+drag lasso relabels exactly the
 //! points drawn inside it, undoably.
 
-use std::time::Duration;
-
 use ashlar::model::LabelSource;
 use ashlar::model::labels::class_id;
 use ashlar::ui::AshlarApp;
@@ -11,7 +9,7 @@ use egui::{Event, Modifiers, PointerButton, Pos2, Rect};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 
-use super::support::{self, run_until};
+use super::support;
 
 /// Opens the tiny demo at display scale `pixels_per_point` and renders one frame (the
 /// frame the pick buffer holds).
@@ -19,14 +17,7 @@ fn opened_demo(name: &str, pixels_per_point: f32) -> (Harness<'static, AshlarApp
     let dir = support::temp_dir(name);
     let options = support::options(Some(dir.join("demo")));
     let mut harness = support::harness_at(options, pixels_per_point);
-    harness.run();
-    harness.get_by_label("Open the demo scene").click();
-    run_until(
-        &mut harness,
-        "the demo scene",
-        Duration::from_secs(300),
-        |app| app.workspace().is_some(),
-    );
+    support::open_demo(&mut harness);
     harness.render().unwrap();
     let rect = harness
         .get_by_role_and_label(egui::accesskit::Role::Canvas, "3D view")

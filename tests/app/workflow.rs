@@ -50,14 +50,7 @@ fn prompt_accept_propagate_and_undo_on_the_demo_scene() {
     let dir = support::temp_dir("workflow");
     let demo_dir = dir.join("demo");
     let mut harness = support::harness(support::options(Some(demo_dir.clone())));
-    harness.run();
-    harness.get_by_label("Open the demo scene").click();
-    run_until(
-        &mut harness,
-        "the demo scene",
-        Duration::from_secs(300),
-        |app| app.workspace().is_some(),
-    );
+    support::open_demo(&mut harness);
     let (images, points) = {
         let ws = harness.state().workspace().unwrap();
         (

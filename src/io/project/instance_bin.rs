@@ -77,19 +77,7 @@ pub fn read(path: &Path, width: u32, height: u32) -> Result<InstanceImage, Forma
         ));
     }
     let expected = HEADER_LEN as u64 + 4 * u64::from(width) * u64::from(height);
-    let len = bytes.len() as u64;
-    if len != expected {
-        let what = if len < expected {
-            "truncated"
-        } else {
-            "trailing bytes"
-        };
-        return Err(FormatError::byte(
-            path,
-            len.min(expected),
-            format!("{what}: {len} bytes, {expected} expected"),
-        ));
-    }
+    super::byte_len::expect_len(path, bytes.len() as u64, expected, "")?;
     Ok(InstanceImage {
         width,
         height,

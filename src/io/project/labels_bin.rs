@@ -113,18 +113,7 @@ pub fn decode(
         .checked_mul(BYTES_PER_POINT)
         .and_then(|b| b.checked_add(HEADER_LEN))
         .ok_or_else(|| FormatError::byte(path, 16, format!("point count {n} is too large")))?;
-    if len != expected {
-        let what = if len < expected {
-            "truncated"
-        } else {
-            "trailing bytes"
-        };
-        return Err(FormatError::byte(
-            path,
-            len.min(expected),
-            format!("{what}: {len} bytes, {expected} expected for {n} points"),
-        ));
-    }
+    super::byte_len::expect_len(path, len, expected, &format!(" for {n} points"))?;
     let actual = crc32(bytes);
     if actual != checksum {
         return Err(FormatError::file(

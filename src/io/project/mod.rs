@@ -17,6 +17,7 @@
 //! a loaded project still fits its scene.
 
 pub mod autosave;
+mod byte_len;
 mod checksum;
 pub mod instance_bin;
 pub mod labels_bin;
