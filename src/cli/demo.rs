@@ -90,9 +90,25 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     if args.headless {
         return Ok(());
     }
-    if cfg!(feature = "app") {
-        println!("opening it in the app (pass --headless to only write it)");
+    #[cfg(feature = "app")]
+    let window = crate::ui::display_available();
+    #[cfg(not(feature = "app"))]
+    let window = false;
+    if !window {
+        let why = if cfg!(feature = "app") {
+            "no display here (DISPLAY / WAYLAND_DISPLAY unset)"
+        } else {
+            "this build has no desktop app (feature `app`)"
+        };
+        println!(
+            "{why}, so the scene is only written; open it with `ashlar open {dir}` where \
+             there is one, or go on without a window: `ashlar propagate {dir} --masks \
+             {dir}/gt/masks --out labels.las`, `ashlar render {dir} --out view.png`",
+            dir = summary.out.display()
+        );
+        return Ok(());
     }
+    println!("opening it in the app (pass --headless to only write it)");
     super::open::launch(Some(&summary.out))
 }
 

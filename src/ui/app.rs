@@ -15,6 +15,10 @@ use super::shortcuts::{Action, SHORTCUTS};
 use super::start_screen::{self, StartChoice};
 use super::workspace::Workspace;
 
+/// Interface scales the settings may hold (egui's own zoom limits are wider).
+const MIN_UI_SCALE: f32 = 0.5;
+const MAX_UI_SCALE: f32 = 3.0;
+
 /// How the app starts.
 #[derive(Clone, Debug, PartialEq)]
 pub struct AppOptions {
@@ -97,6 +101,8 @@ impl AshlarApp {
             confirm_close: false,
             closing: false,
         };
+        cc.egui_ctx
+            .set_zoom_factor(app.settings.ui_scale.clamp(MIN_UI_SCALE, MAX_UI_SCALE));
         if let Some(request) = app.options.open.clone() {
             app.open(&cc.egui_ctx, request);
         }
@@ -277,12 +283,35 @@ impl AshlarApp {
                     }
                 });
             }
+            ui.menu_button("View", |ui| {
+                ui.label("Interface scale (Ctrl + / Ctrl −)");
+                for scale in [1.0, 1.25, 1.5, 2.0] {
+                    let current = (ctx.zoom_factor() - scale).abs() < 1e-3;
+                    if ui
+                        .radio(current, format!("{:.0} %", 100.0 * scale))
+                        .clicked()
+                    {
+                        ctx.set_zoom_factor(scale);
+                    }
+                }
+            });
             ui.menu_button("Help", |ui| {
                 if ui.button("Keyboard shortcuts (F1)").clicked() {
                     self.show_help = true;
                 }
             });
         });
+        self.remember_ui_scale(&ctx);
+    }
+
+    /// Keeps the interface scale (set from the View menu or egui's Ctrl +/− zoom) in the
+    /// settings, so the next start uses it.
+    fn remember_ui_scale(&mut self, ctx: &egui::Context) {
+        let zoom = ctx.zoom_factor();
+        if (zoom - self.settings.ui_scale).abs() > 1e-3 {
+            self.settings.ui_scale = zoom;
+            self.save_settings();
+        }
     }
 
     fn close_prompt(&mut self, ctx: &egui::Context) {

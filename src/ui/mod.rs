@@ -30,10 +30,7 @@ pub use jobs::loading::OpenRequest;
 
 /// Opens the app window and runs until it is closed.
 pub fn run(options: AppOptions) -> anyhow::Result<()> {
-    if std::env::var_os("DISPLAY").is_none()
-        && std::env::var_os("WAYLAND_DISPLAY").is_none()
-        && std::env::var_os("WAYLAND_SOCKET").is_none()
-    {
+    if !display_available() {
         anyhow::bail!(
             "no display: set DISPLAY or WAYLAND_DISPLAY, or run under a virtual display \
              (`Xvfb :99 & DISPLAY=:99 ashlar …`); without a window use `ashlar demo --headless`, \
@@ -55,4 +52,12 @@ pub fn run(options: AppOptions) -> anyhow::Result<()> {
         Box::new(move |cc| Ok(Box::new(AshlarApp::new(cc, options)))),
     )
     .map_err(|e| anyhow::anyhow!("the app window failed: {e}"))
+}
+
+/// Whether a window can be opened here: an X11 or Wayland display is set (`ashlar demo`
+/// falls back to writing the scene only when there is none).
+pub fn display_available() -> bool {
+    ["DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET"]
+        .iter()
+        .any(|var| std::env::var_os(var).is_some())
 }

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 pub const RECENT_LIMIT: usize = 8;
 
 /// What is remembered.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Settings {
     /// Recently opened scenes and projects, newest first.
     #[serde(default)]
@@ -25,6 +25,15 @@ pub struct Settings {
 
 fn one() -> f32 {
     1.0
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            recent: Vec::new(),
+            ui_scale: one(),
+        }
+    }
 }
 
 impl Settings {
@@ -42,10 +51,7 @@ impl Settings {
         std::fs::read_to_string(path)
             .ok()
             .and_then(|text| serde_json::from_str(&text).ok())
-            .unwrap_or(Self {
-                ui_scale: 1.0,
-                ..Self::default()
-            })
+            .unwrap_or_default()
     }
 
     /// Writes the settings to `path` (creating the folder).

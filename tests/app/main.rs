@@ -18,3 +18,27 @@ fn start_screen_offers_the_demo_and_a_folder_dialog() {
     harness.get_by_label("Open a scene or project folder… (Ctrl+O)");
     support::snapshot(&mut harness, "start_screen");
 }
+
+#[test]
+fn the_interface_scale_chosen_in_the_view_menu_applies_and_is_remembered() {
+    let settings = support::temp_dir("ui-scale").join("settings.json");
+    let options = ashlar::ui::AppOptions {
+        settings_path: Some(settings.clone()),
+        ..support::options(None)
+    };
+    let mut harness = support::harness(options.clone());
+    harness.run();
+    assert_eq!(harness.ctx.zoom_factor(), 1.0);
+    harness.get_by_label("View").click();
+    harness.run();
+    harness.get_by_label("200 %").click();
+    harness.run();
+    assert_eq!(harness.ctx.zoom_factor(), 2.0);
+    let saved: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&settings).unwrap()).unwrap();
+    assert_eq!(saved["ui_scale"], 2.0);
+    // The next start comes up at the remembered scale.
+    let mut reopened = support::harness(options);
+    reopened.run();
+    assert_eq!(reopened.ctx.zoom_factor(), 2.0);
+}
