@@ -71,7 +71,8 @@ pub struct AshlarApp {
     options: AppOptions,
     settings: Settings,
     show_help: bool,
-    confirm_close: bool,
+    /// What waits on the unsaved-changes prompt (quitting, or opening something else).
+    leaving: Option<Leave>,
     closing: bool,
     recoverable: Vec<RecoverableAutosave>,
     gpu: Option<egui_wgpu::RenderState>,
@@ -98,7 +99,7 @@ impl AshlarApp {
             options,
             settings,
             show_help: false,
-            confirm_close: false,
+            leaving: None,
             closing: false,
         };
         cc.egui_ctx
@@ -123,11 +124,6 @@ impl AshlarApp {
             Screen::Workspace(ws) => Some(ws),
             _ => None,
         }
-    }
-
-    /// Whether a scene is being opened.
-    pub fn is_loading(&self) -> bool {
-        matches!(self.screen, Screen::Loading { .. })
     }
 
     /// Starts opening a scene or the demo in the background.
@@ -275,10 +271,15 @@ impl AshlarApp {
                     });
                 });
                 ui.menu_button("Edit", |ui| {
-                    if ui.button("Undo (Ctrl+Z)").clicked() {
+                    let (undo, redo) = ws.undo_redo_labels();
+                    let undo = format!("Undo {} (Ctrl+Z)", undo.unwrap_or_default());
+                    let redo = redo.map(|r| format!("Redo {r} (Ctrl+Shift+Z)"));
+                    if ui.button(undo).clicked() {
                         ws.run_action(&ctx, Action::Undo);
                     }
-                    if ui.button("Redo (Ctrl+Shift+Z)").clicked() {
+                    let has_redo = redo.is_some();
+                    let redo = redo.unwrap_or_else(|| "Redo (Ctrl+Shift+Z)".into());
+                    if ui.add_enabled(has_redo, egui::Button::new(redo)).clicked() {
                         ws.run_action(&ctx, Action::Redo);
                     }
                 });
@@ -307,7 +308,7 @@ impl AshlarApp {
     /// Keeps the interface scale (set from the View menu or egui's Ctrl +/− zoom) in the
     /// settings, so the next start uses it.
     fn remember_ui_scale(&mut self, ctx: &egui::Context) {
-        let zoom = ctx.zoom_factor();
+        let zoom = ctx.zoom_factor().clamp(MIN_UI_SCALE, MAX_UI_SCALE);
         if (zoom - self.settings.ui_scale).abs() > 1e-3 {
             self.settings.ui_scale = zoom;
             self.save_settings();
@@ -319,45 +320,65 @@ impl AshlarApp {
         let dirty = self.workspace().is_some_and(|w| w.dirty);
         if close_requested && dirty && !self.closing {
             ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
-            self.confirm_close = true;
+            self.leaving = Some(Leave::Quit);
         } else if close_requested && let Some(ws) = self.workspace_mut() {
             // A clean exit leaves no autosave behind to be offered as crash recovery.
             ws.clear_autosave();
         }
-        if !self.confirm_close {
+        let Some(leave) = self.leaving.take() else {
             return;
-        }
+        };
+        let verb = match leave {
+            Leave::Quit => "quit",
+            Leave::Open(_) => "open",
+        };
+        let mut go = false;
+        let mut stay = false;
         let modal = egui::Modal::new(egui::Id::unique("unsaved")).show(ctx, |ui| {
             ui.heading("Unsaved changes");
             ui.label("The labels changed since the last save.");
             ui.horizontal(|ui| {
-                if ui.button("Save and quit").clicked()
+                if ui.button(format!("Save and {verb}")).clicked()
                     && let Some(ws) = self.workspace_mut()
                 {
                     ws.save(false);
-                    if !ws.dirty {
-                        self.closing = true;
-                        self.confirm_close = false;
-                        ctx.send_viewport_cmd(egui::ViewportCommand::Close);
-                    }
+                    go = !ws.dirty;
                 }
-                if ui.button("Discard and quit").clicked() {
+                if ui.button(format!("Discard and {verb}")).clicked() {
                     if let Some(ws) = self.workspace_mut() {
                         ws.clear_autosave();
                     }
-                    self.closing = true;
-                    self.confirm_close = false;
-                    ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+                    go = true;
                 }
-                if ui.button("Keep working").clicked() {
-                    self.confirm_close = false;
-                }
+                stay = ui.button("Keep working").clicked();
             });
         });
-        if modal.should_close() {
-            self.confirm_close = false;
+        if stay || modal.should_close() {
+            return;
+        }
+        if !go {
+            self.leaving = Some(leave);
+            return;
+        }
+        match leave {
+            Leave::Quit => {
+                self.closing = true;
+                ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+            }
+            Leave::Open(request) => {
+                // The old workspace is saved or deliberately discarded: replace it.
+                self.open(ctx, request);
+            }
         }
     }
+}
+
+/// What the unsaved-changes prompt stands between.
+enum Leave {
+    /// Closing the window.
+    Quit,
+    /// Opening another scene, project or the demo over the current workspace.
+    Open(OpenRequest),
 }
 
 impl eframe::App for AshlarApp {
@@ -371,7 +392,11 @@ impl eframe::App for AshlarApp {
             self.options.open = Some(OpenRequest::Scene(path));
         }
         if let Some(request) = self.options.open.take() {
-            self.open(&ctx, request);
+            if self.workspace().is_some_and(|w| w.dirty) {
+                self.leaving = Some(Leave::Open(request));
+            } else {
+                self.open(&ctx, request);
+            }
         }
         egui::Panel::top("menu").show(ui, |ui| self.menu_bar(ui));
         let mut choice = None;

@@ -2,10 +2,9 @@
 
 use crate::model::LabelSet;
 
-/// Shows the classes as selectable rows with their colour; returns whether the choice changed.
-pub fn ui(ui: &mut egui::Ui, labels: &LabelSet, active: &mut u16) -> bool {
+/// Shows the classes as selectable rows with their colour; a click makes one active.
+pub fn ui(ui: &mut egui::Ui, labels: &LabelSet, active: &mut u16) {
     ui.heading("Classes");
-    let mut changed = false;
     let mut number = 0;
     for class in &labels.classes {
         let key = if class.id == 0 {
@@ -35,11 +34,9 @@ pub fn ui(ui: &mut egui::Ui, labels: &LabelSet, active: &mut u16) -> bool {
                 .clicked()
             {
                 *active = class.id;
-                changed = true;
             }
         });
     }
-    changed
 }
 
 /// The class of number key `n` (1-based, classes after "unlabeled" in palette order).

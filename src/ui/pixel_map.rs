@@ -98,7 +98,6 @@ impl PixelMap {
 mod tests {
     use super::*;
     use crate::model::{CameraModel, OpencvIntrinsics, Pose};
-    use nalgebra::Vector3;
 
     #[test]
     fn the_nearer_point_wins_and_lookup_finds_it() {
@@ -129,6 +128,5 @@ mod tests {
         assert_eq!(map.visible().count(), 2);
         let back = camera.project(&cloud.world_position(2)).unwrap();
         assert!((back[0] - 50.0).abs() < 1e-6 && (back[1] - 50.0).abs() < 1e-6);
-        let _ = Vector3::<f64>::zeros();
     }
 }

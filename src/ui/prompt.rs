@@ -7,6 +7,8 @@
 //! the request id, so a stale answer to an older prompt is dropped). Each step is kept, so
 //! Ctrl+Z inside a session steps back through prompts and strokes.
 
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use crate::algo::segment::edit::{brush, fill_holes, fill_polygon};
 use crate::algo::segment::{BoxPrompt, Mask, Prompt, PromptPoint, ScoredMask};
 
@@ -38,8 +40,11 @@ pub struct PromptSession {
     /// The id of the request whose answer is awaited, if any.
     pub pending: Option<u64>,
     history: Vec<Step>,
-    next_request: u64,
 }
+
+/// Request ids are unique across sessions, so an answer meant for an earlier session (the
+/// photo before, or a prompt cancelled with Esc) can never be taken by a later one.
+static NEXT_REQUEST: AtomicU64 = AtomicU64::new(1);
 
 impl PromptSession {
     /// An empty session on image `image` of `size`.
@@ -54,7 +59,6 @@ impl PromptSession {
             mask: None,
             pending: None,
             history: Vec::new(),
-            next_request: 1,
         }
     }
 
@@ -75,8 +79,7 @@ impl PromptSession {
             multimask: true,
         };
         prompt.validate(self.size.0, self.size.1).ok()?;
-        let id = self.next_request;
-        self.next_request += 1;
+        let id = NEXT_REQUEST.fetch_add(1, Ordering::Relaxed);
         self.pending = Some(id);
         Some((id, prompt))
     }
@@ -205,6 +208,17 @@ mod tests {
         assert_eq!(s.mask.as_ref(), Some(&b));
         s.cycle();
         assert_eq!(s.mask.as_ref(), Some(&a));
+    }
+
+    #[test]
+    fn an_answer_to_an_earlier_session_is_not_taken_by_the_next_one() {
+        // A click on photo 0, then photo 1 opens (a new session) and is clicked too.
+        let mut first = PromptSession::new(0, (10, 10));
+        let (old, _) = first.click(3.0, 3.0, true).unwrap();
+        let mut second = PromptSession::new(1, (10, 10));
+        let (new, _) = second.click(6.0, 6.0, true).unwrap();
+        assert!(!second.receive(old, vec![scored(Mask::new(10, 10), 1.0)]));
+        assert!(second.receive(new, vec![scored(Mask::new(10, 10), 1.0)]));
     }
 
     #[test]

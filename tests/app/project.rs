@@ -108,3 +108,40 @@ fn recover_autosave(project: &ashlar::model::Project, dir: &Path, expected: &Doc
         "a clean exit leaves no autosave behind"
     );
 }
+
+/// Opening something else over unsaved labels asks first; "Keep working" keeps them,
+/// "Discard and open" goes on.
+#[test]
+fn opening_over_unsaved_changes_asks_first() {
+    let dir = support::temp_dir("open-over-dirty");
+    let mut harness = support::harness(support::options(Some(dir.join("demo"))));
+    support::open_demo(&mut harness);
+    harness.state_mut().workspace_mut().unwrap().dirty = true;
+    let open_demo_again = |harness: &mut egui_kittest::Harness<'static, ashlar::ui::AshlarApp>| {
+        harness.get_by_label("File").click();
+        harness.run();
+        harness.get_by_label("Open the demo scene").click();
+        harness.run();
+    };
+    open_demo_again(&mut harness);
+    harness.get_by_label("Keep working").click();
+    harness.run();
+    let ws = harness
+        .state()
+        .workspace()
+        .expect("the workspace stays open");
+    assert!(ws.dirty, "the unsaved labels are still there");
+    open_demo_again(&mut harness);
+    harness.get_by_label("Discard and open").click();
+    harness.step();
+    assert!(
+        harness.state().workspace().is_none(),
+        "the demo is loading again"
+    );
+    run_until(
+        &mut harness,
+        "the demo again",
+        Duration::from_secs(300),
+        |app| app.workspace().is_some_and(|w| !w.dirty),
+    );
+}

@@ -90,7 +90,13 @@ fn prompt_accept_propagate_and_undo_on_the_demo_scene() {
     harness.run_steps(4);
     assert_eq!(harness.state().workspace().unwrap().current_image(), image);
 
-    // Lichen is the default class; key 2 selects it explicitly (the palette's second class).
+    // Class number keys: 1 is the palette's first class (stone), 2 the second (lichen).
+    harness.key_press(egui::Key::Num1);
+    harness.run_steps(2);
+    assert_eq!(
+        harness.state().workspace().unwrap().active_class(),
+        class_id::STONE
+    );
     harness.key_press(egui::Key::Num2);
     harness.run_steps(2);
     assert_eq!(

@@ -120,11 +120,6 @@ impl ImageView {
         Some(t.to_screen(self.rect, Pos2::new(pixel[0], pixel[1])))
     }
 
-    /// Fits the photo to the view again.
-    pub fn reset_view(&mut self) {
-        self.transform = None;
-    }
-
     /// Draws the view and turns input into events; the second value is the image pixel
     /// under the cursor.
     pub fn show(

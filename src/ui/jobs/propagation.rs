@@ -85,8 +85,6 @@ pub struct PropagationJob {
     pub messages: Receiver<PropagationMessage>,
     /// Its switches.
     pub control: Arc<Control>,
-    /// When it started.
-    pub started: Instant,
 }
 
 /// The inputs the worker needs, owned (the UI keeps editing its own copies).
@@ -122,11 +120,7 @@ impl PropagationJob {
                 let _ = tx.send(PropagationMessage::Done(result.map(Box::new)));
                 wake();
             })?;
-        Ok(Self {
-            messages,
-            control,
-            started: Instant::now(),
-        })
+        Ok(Self { messages, control })
     }
 }
 

@@ -151,11 +151,13 @@ impl SegmentWorker {
             .name("ashlar-segment".into())
             .spawn(move || {
                 while let Ok(mut request) = inbox.recv() {
-                    // Skip prompts superseded by newer ones already queued.
+                    // Skip requests superseded by newer ones of the same kind already queued
+                    // (a newer prompt; the photo paged to after this one).
                     loop {
                         match inbox.try_recv() {
-                            Ok(next @ SegmentRequest::Segment { .. })
-                                if matches!(request, SegmentRequest::Segment { .. }) =>
+                            Ok(next)
+                                if std::mem::discriminant(&next)
+                                    == std::mem::discriminant(&request) =>
                             {
                                 request = next;
                             }

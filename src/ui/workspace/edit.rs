@@ -72,7 +72,7 @@ impl Workspace {
     }
 
     /// Takes the segmenter's and the propagation worker's messages.
-    pub(super) fn poll_workers(&mut self, ctx: &egui::Context) {
+    pub(super) fn poll_workers(&mut self) {
         let replies = self.segment.as_ref().map(|w| w.poll()).unwrap_or_default();
         for reply in replies {
             match reply {
@@ -107,7 +107,7 @@ impl Workspace {
                 }
             }
         }
-        self.poll_propagation(ctx);
+        self.poll_propagation();
     }
 
     fn session(&mut self) -> Option<&mut PromptSession> {
@@ -208,18 +208,18 @@ impl Workspace {
 
     /// Ctrl+Z: inside a mask, one prompt step back; otherwise the last edit.
     pub fn undo(&mut self) {
-        if let Some(p) = self.prompt.as_mut() {
-            if p.step_back() {
-                self.status = "stepped back one prompt".into();
-                self.overlay_dirty = true;
-                return;
-            }
-            self.prompt = None;
+        if let Some(p) = self.prompt.as_mut()
+            && p.step_back()
+        {
+            self.status = "stepped back one prompt".into();
+            self.overlay_dirty = true;
+            return;
         }
         if self.panel.running() {
             self.status = "undo is available once propagation has finished".into();
             return;
         }
+        self.prompt = None;
         match self.undo.undo(&mut self.doc) {
             Some(edit) => {
                 self.status = format!("undid: {}", edit.label);

@@ -50,8 +50,6 @@ pub struct Workspace {
     scene: Arc<Scene>,
     source: SceneSource,
     autosave: AutosaveState,
-    /// Folder the scene came from.
-    pub scene_path: PathBuf,
     gsd_m: f64,
     doc: Document,
     undo: UndoStack,
@@ -93,7 +91,7 @@ impl Workspace {
             scene,
             thumbnails,
             gsd_m,
-            path,
+            path: _,
         } = loaded;
         let points = scene.cloud.as_ref().map_or(0, |c| c.len());
         let view3d = View3d::new(&scene, &thumbnails, gpu);
@@ -126,7 +124,6 @@ impl Workspace {
             doc: Document::new(scene.images.len(), points),
             view3d,
             scene: Arc::new(scene),
-            scene_path: path,
             gsd_m,
             undo: UndoStack::default(),
             thumbnails,
@@ -303,13 +300,19 @@ impl Workspace {
         self.view.set_overlay(ctx, &rgba);
     }
 
+    /// What Ctrl+Z and Ctrl+Shift+Z would undo and redo (for the Edit menu).
+    pub fn undo_redo_labels(&self) -> (Option<&str>, Option<&str>) {
+        (self.undo.next_undo(), self.undo.next_redo())
+    }
+
     /// Draws the workspace (inside the app's central area) and handles its input.
     pub fn ui(&mut self, ui: &mut egui::Ui) {
         let ctx = ui.ctx().clone();
-        self.poll_workers(&ctx);
+        self.poll_workers();
         self.handle_keys(&ctx);
         self.autosave_tick(&ctx);
         let before = (self.tools.clone(), self.active_class);
+        let growth_before = self.panel.controls.clone();
 
         egui::Panel::bottom("status").show(ui, |ui| {
             let progress = self.panel.job.as_ref().map(|_| {
@@ -343,6 +346,10 @@ impl Workspace {
             });
         if (self.tools.clone(), self.active_class) != before {
             self.overlay_dirty = true;
+        }
+        // The growth thresholds are saved with the project.
+        if self.panel.controls != growth_before {
+            self.dirty = true;
         }
         egui::CentralPanel::default().show(ui, |ui| self.centre(ui));
     }

@@ -63,7 +63,7 @@ impl Workspace {
         }
     }
 
-    pub(super) fn poll_propagation(&mut self, _ctx: &egui::Context) {
+    pub(super) fn poll_propagation(&mut self) {
         loop {
             let Some(job) = &self.panel.job else {
                 return;
