@@ -73,6 +73,9 @@ pub struct AshlarApp {
     show_help: bool,
     /// What waits on the unsaved-changes prompt (quitting, or opening something else).
     leaving: Option<Leave>,
+    /// The window was closed while an autosave or export was being written: close once
+    /// it is done (quitting would kill the writer).
+    close_after_write: bool,
     closing: bool,
     recoverable: Vec<RecoverableAutosave>,
     gpu: Option<egui_wgpu::RenderState>,
@@ -100,6 +103,7 @@ impl AshlarApp {
             settings,
             show_help: false,
             leaving: None,
+            close_after_write: false,
             closing: false,
         };
         cc.egui_ctx
@@ -265,7 +269,7 @@ impl AshlarApp {
                             (ExportFormat::Coco, "masks (COCO JSON)…"),
                         ] {
                             if ui.button(label).clicked() {
-                                ws.export(format);
+                                ws.export(format, &ctx);
                             }
                         }
                     });
@@ -317,6 +321,17 @@ impl AshlarApp {
 
     fn close_prompt(&mut self, ctx: &egui::Context) {
         let close_requested = ctx.input(|i| i.viewport().close_requested());
+        let writing = self.workspace().is_some_and(Workspace::is_writing);
+        if close_requested && writing {
+            ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
+            self.close_after_write = true;
+            return;
+        }
+        if self.close_after_write && !writing {
+            // Asks again: the unsaved-changes check below runs on that request.
+            self.close_after_write = false;
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        }
         let dirty = self.workspace().is_some_and(|w| w.dirty);
         if close_requested && dirty && !self.closing {
             ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);

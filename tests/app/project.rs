@@ -45,9 +45,21 @@ pub fn save_and_reopen(
     assert!(!ws.dirty, "Ctrl+S saved: {}", ws.status);
     assert_eq!(ws.document(), expected);
 
-    // Project → Export → annotated cloud (PLY), once the dialog has chosen the file.
+    // Project → Export → annotated cloud (PLY), once the dialog has chosen the file; it is
+    // written in the background and the status line says when it is done.
     let ply = dir.join("labels.ply");
-    assert_eq!(ws.export_to(ExportFormat::Ply, &ply), Ok(1));
+    let ctx = harness.ctx.clone();
+    harness
+        .state_mut()
+        .workspace_mut()
+        .unwrap()
+        .export_to(ExportFormat::Ply, ply.clone(), &ctx);
+    assert!(harness.state().workspace().unwrap().is_writing());
+    run_until(harness, "the export", Duration::from_secs(60), |app| {
+        app.workspace().is_some_and(|w| !w.is_writing())
+    });
+    let ws = harness.state().workspace().unwrap();
+    assert!(ws.status.starts_with("exported 1 file(s)"), "{}", ws.status);
     let exported = read_point_cloud(&ply, &ws.scene().labels).unwrap();
     assert_eq!(exported.labels.class, expected.point_labels.class);
     assert_eq!(exported.labels.source, expected.point_labels.source);

@@ -1,7 +1,9 @@
-//! Work that runs off the UI thread: opening scenes, segmentation, propagation. Each job
+//! Work that runs off the UI thread: opening scenes, segmentation, propagation, autosaves
+//! and exports. Each job
 //! is a thread plus channels; the UI polls once per frame and the worker wakes it with
 //! `request_repaint`, so long work never freezes the window.
 
 pub mod loading;
 pub mod propagation;
 pub mod segment;
+pub mod writing;

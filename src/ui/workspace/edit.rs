@@ -3,6 +3,7 @@
 use super::Workspace;
 use crate::ui::image_view::ViewEvent;
 use crate::ui::jobs::segment::{SegmentReply, SegmentRequest};
+use crate::ui::jobs::writing::WriteJob;
 use crate::ui::palette::class_for_key;
 use crate::ui::prompt::PromptSession;
 use crate::ui::shortcuts::{Action, pressed};
@@ -73,6 +74,10 @@ impl Workspace {
 
     /// Takes the segmenter's and the propagation worker's messages.
     pub(super) fn poll_workers(&mut self) {
+        if let Some(answer) = self.writing.as_ref().and_then(WriteJob::poll) {
+            self.status = answer.unwrap_or_else(|e| e);
+            self.writing = None;
+        }
         let replies = self.segment.as_ref().map(|w| w.poll()).unwrap_or_default();
         for reply in replies {
             match reply {

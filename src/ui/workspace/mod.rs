@@ -21,6 +21,7 @@ use super::image_view::overlay::{OverlayInput, compose};
 use super::image_view::{ImageView, ViewDecor};
 use super::jobs::loading::LoadedScene;
 use super::jobs::segment::{SegmentWorker, default_backend};
+use super::jobs::writing::WriteJob;
 use super::palette;
 use super::pixel_map::PixelMap;
 use super::prompt::PromptSession;
@@ -50,6 +51,8 @@ pub struct Workspace {
     scene: Arc<Scene>,
     source: SceneSource,
     autosave: AutosaveState,
+    /// The autosave or export being written in the background, if any.
+    writing: Option<WriteJob>,
     gsd_m: f64,
     doc: Document,
     undo: UndoStack,
@@ -126,6 +129,7 @@ impl Workspace {
             scene: Arc::new(scene),
             gsd_m,
             undo: UndoStack::default(),
+            writing: None,
             thumbnails,
             current: 0,
             view: ImageView::default(),

@@ -3,7 +3,9 @@
 //! Ctrl+S writes the project folder (atomically, by `io::project`); while there are
 //! unsaved changes an autosave snapshot is written every [`AUTOSAVE_EVERY`] outside the
 //! project, and cleared after a save or a clean exit, so a crash leaves it behind for the
-//! start screen to offer.
+//! start screen to offer. Autosaves and exports are written on a worker thread
+//! ([`WriteJob`]), one at a time; Ctrl+S writes at once, since what is saved decides
+//! whether the work counts as unsaved.
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -12,6 +14,7 @@ use super::Workspace;
 use crate::export::{ExportFormat, export_project};
 use crate::io::project::{Autosave, AutosaveKey, PROJECT_EXTENSION, save_project};
 use crate::model::Project;
+use crate::ui::jobs::writing::WriteJob;
 use crate::ui::project_io::to_project;
 
 /// How often unsaved work is autosaved.
@@ -101,13 +104,41 @@ impl Workspace {
             ctx.request_repaint_after(AUTOSAVE_EVERY - elapsed);
             return;
         }
+        if self.writing.is_some() {
+            return;
+        }
         self.autosave.last = Instant::now();
-        let Some(store) = &self.autosave.store else {
+        let Some(store) = self.autosave.store.clone() else {
             return;
         };
-        match store.write_autosave(&self.autosave.key, &self.project()) {
-            Ok(()) => self.status = "autosaved".into(),
-            Err(e) => self.status = format!("autosave failed: {e}"),
+        let (key, project) = (self.autosave.key.clone(), self.project());
+        let work = move || {
+            store
+                .write_autosave(&key, &project)
+                .map(|()| "autosaved".to_owned())
+                .map_err(|e| format!("autosave failed: {e}"))
+        };
+        self.start_writing("autosave".into(), work, ctx);
+    }
+
+    /// Whether an autosave or export is being written.
+    pub fn is_writing(&self) -> bool {
+        self.writing.is_some()
+    }
+
+    fn start_writing(
+        &mut self,
+        what: String,
+        work: impl FnOnce() -> Result<String, String> + Send + 'static,
+        ctx: &egui::Context,
+    ) {
+        let wake = ctx.clone();
+        match WriteJob::spawn(what, work, move || wake.request_repaint()) {
+            Ok(job) => {
+                self.status = format!("writing the {}…", job.what);
+                self.writing = Some(job);
+            }
+            Err(e) => self.status = e,
         }
     }
 
@@ -120,7 +151,7 @@ impl Workspace {
     }
 
     /// Exports in `format`, asking where.
-    pub fn export(&mut self, format: ExportFormat) {
+    pub fn export(&mut self, format: ExportFormat, ctx: &egui::Context) {
         let dialog = rfd::FileDialog::new().set_title("Export");
         let stem = &self.scene.name;
         let target: Option<PathBuf> = match format {
@@ -130,18 +161,25 @@ impl Workspace {
             ExportFormat::Split | ExportFormat::Masks => dialog.pick_folder(),
         };
         if let Some(target) = target {
-            self.status = match self.export_to(format, &target) {
-                Ok(files) => format!("exported {files} file(s) to {}", target.display()),
-                Err(e) => format!("export failed: {e}"),
-            };
+            self.export_to(format, target, ctx);
         }
     }
 
-    /// Exports in `format` to `target` (what the Export menu does once a place is
-    /// chosen); returns how many files were written.
-    pub fn export_to(&self, format: ExportFormat, target: &Path) -> Result<usize, String> {
-        export_project(&self.project(), Some(&self.scene), format, target)
-            .map(|files| files.len())
-            .map_err(|e| e.to_string())
+    /// Starts exporting in `format` to `target` in the background (what the Export menu
+    /// does once a place is chosen); the status line says when it is done. Refused while
+    /// another write runs.
+    pub fn export_to(&mut self, format: ExportFormat, target: PathBuf, ctx: &egui::Context) {
+        if let Some(job) = &self.writing {
+            self.status = format!("wait for the {} to finish", job.what);
+            return;
+        }
+        let (project, scene) = (self.project(), self.scene.clone());
+        let what = format!("export to {}", target.display());
+        let work = move || {
+            export_project(&project, Some(&scene), format, &target)
+                .map(|files| format!("exported {} file(s) to {}", files.len(), target.display()))
+                .map_err(|e| format!("export failed: {e}"))
+        };
+        self.start_writing(what, work, ctx);
     }
 }
