@@ -6,7 +6,10 @@
 //! cells around it); point → pixel is simply the camera projection. The winners also
 //! draw the "projected points" overlay.
 
-use crate::model::{Camera, PointCloud};
+use std::sync::Arc;
+use std::sync::mpsc::{Receiver, channel};
+
+use crate::model::{Camera, PointCloud, Scene};
 
 /// The visible point of each cell of one photo.
 #[derive(Clone, Debug)]
@@ -24,6 +27,31 @@ pub struct PixelMap {
 }
 
 impl PixelMap {
+    /// Builds the map of photo `image` of `scene` (cells of `cell_px`) on a worker thread,
+    /// since it projects the whole cloud; `wake` is called when it is ready. `None` when
+    /// the scene has no cloud or the photo does not exist.
+    pub fn build_in_background(
+        scene: Arc<Scene>,
+        image: usize,
+        cell_px: u32,
+        wake: impl Fn() + Send + 'static,
+    ) -> Option<Receiver<PixelMap>> {
+        scene.cloud.as_ref()?;
+        scene.images.get(image)?;
+        let (tx, rx) = channel();
+        let work = move || {
+            if let (Some(cloud), Some(photo)) = (&scene.cloud, scene.images.get(image)) {
+                let _ = tx.send(Self::build(cloud, &photo.camera, cell_px));
+            }
+            wake();
+        };
+        std::thread::Builder::new()
+            .name("ashlar-pixel-map".into())
+            .spawn(work)
+            .ok()?;
+        Some(rx)
+    }
+
     /// Projects `cloud` into `camera` with cells of `cell_px` pixels.
     pub fn build(cloud: &PointCloud, camera: &Camera, cell_px: u32) -> Self {
         let cell_px = cell_px.max(1);

@@ -1,5 +1,7 @@
 //! Input → edits: shortcuts, photo gestures, accept / cancel, undo / redo, 3D relabelling.
 
+use std::sync::mpsc::TryRecvError;
+
 use super::Workspace;
 use crate::ui::image_view::ViewEvent;
 use crate::ui::jobs::segment::{SegmentReply, SegmentRequest};
@@ -74,6 +76,19 @@ impl Workspace {
 
     /// Takes the segmenter's and the propagation worker's messages.
     pub(super) fn poll_workers(&mut self) {
+        if let Some((image, rx)) = &self.pixel_map_job {
+            match rx.try_recv() {
+                Ok(map) => {
+                    if *image == self.current {
+                        self.pixel_map = Some(map);
+                        self.overlay_dirty = true;
+                    }
+                    self.pixel_map_job = None;
+                }
+                Err(TryRecvError::Disconnected) => self.pixel_map_job = None,
+                Err(TryRecvError::Empty) => {}
+            }
+        }
         if let Some(answer) = self.writing.as_ref().and_then(WriteJob::poll) {
             self.status = answer.unwrap_or_else(|e| e);
             self.writing = None;

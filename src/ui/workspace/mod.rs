@@ -14,6 +14,7 @@ pub use persist::AUTOSAVE_EVERY;
 
 use std::path::PathBuf;
 use std::sync::Arc;
+use std::sync::mpsc::Receiver;
 
 use super::document::Document;
 use super::image_strip::{self, Thumbnail};
@@ -60,6 +61,8 @@ pub struct Workspace {
     current: usize,
     view: ImageView,
     pixel_map: Option<PixelMap>,
+    /// The photo whose pixel map is being built, and where it will arrive.
+    pixel_map_job: Option<(usize, Receiver<PixelMap>)>,
     tools: ToolSettings,
     active_class: u16,
     prompt: Option<PromptSession>,
@@ -134,6 +137,7 @@ impl Workspace {
             current: 0,
             view: ImageView::default(),
             pixel_map: None,
+            pixel_map_job: None,
             tools: ToolSettings::default(),
             active_class: class_id::LICHEN,
             prompt: None,
@@ -253,11 +257,13 @@ impl Workspace {
             }
             Err(e) => self.status = format!("{}: {e}", image.image.path().display()),
         }
-        self.pixel_map = self
-            .scene
-            .cloud
-            .as_ref()
-            .map(|cloud| PixelMap::build(cloud, &image.camera, 3));
+        self.pixel_map = None;
+        let wake = ctx.clone();
+        self.pixel_map_job =
+            PixelMap::build_in_background(Arc::clone(&self.scene), index, 3, move || {
+                wake.request_repaint()
+            })
+            .map(|rx| (index, rx));
         self.view3d.selected_image = Some(index);
         self.overlay_dirty = true;
     }
