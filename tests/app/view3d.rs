@@ -204,3 +204,49 @@ fn dragging_orbits_and_the_wheel_zooms_the_3d_view() {
         "zooming in: {orbited:?} → {zoomed:?}"
     );
 }
+
+/// Seed 001's pixel → point direction: hovering the photo finds the cloud point seen
+/// there (once the map, built in the background, has arrived), and that point projects
+/// back to the hovered pixel through the photo's own camera.
+#[test]
+fn hovering_a_photo_pixel_finds_the_point_seen_there() {
+    let (mut harness, _) = opened_demo("photo-hover", 1.0);
+    let (w, h) = {
+        let ws = harness.state().workspace().unwrap();
+        let camera = &ws.scene().images[ws.current_image()].camera;
+        (camera.width as f32, camera.height as f32)
+    };
+    let pixels = (1..8).flat_map(|j| (1..8).map(move |i| [w * i as f32 / 8.0, h * j as f32 / 8.0]));
+    let mut found = None;
+    for _ in 0..200 {
+        found = pixels.clone().find_map(|pixel| {
+            let pos = harness
+                .state()
+                .workspace()
+                .unwrap()
+                .screen_pos_of_pixel(pixel)?;
+            harness.hover_at(pos);
+            harness.step();
+            let point = harness.state().workspace().unwrap().hovered_photo_point()?;
+            Some((pixel, point))
+        });
+        if found.is_some() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let (pixel, point) = found.expect("a photo pixel with a cloud point behind it");
+    let ws = harness.state().workspace().unwrap();
+    let scene = ws.scene();
+    let world = scene.cloud.as_ref().unwrap().world_position(point as usize);
+    let [u, v] = scene.images[ws.current_image()]
+        .camera
+        .project(&world)
+        .unwrap();
+    // The map keeps one point per 3-pixel cell and looks one cell around: within 2 cells.
+    let off = ((u as f32 - pixel[0]).powi(2) + (v as f32 - pixel[1]).powi(2)).sqrt();
+    assert!(
+        off <= 6.0 * 1.5,
+        "point {point} projects {off:.1} px from the hovered pixel"
+    );
+}

@@ -203,6 +203,11 @@ impl Workspace {
         self.view3d.hovered_point
     }
 
+    /// The cloud point seen at the pixel under the cursor in the photo (highlighted in 3D).
+    pub fn hovered_photo_point(&self) -> Option<u32> {
+        self.hover_pixel_point
+    }
+
     /// The camera frustum under the cursor in the 3D view.
     pub fn hovered_camera(&self) -> Option<usize> {
         self.view3d.hovered_camera
