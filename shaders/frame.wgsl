@@ -1,6 +1,7 @@
 // The per-frame uniform every 3D primitive reads (group 0, binding 0; mirrors `FrameUniform`
-// in src/render/gpu_types.rs) and the codes shared with the CPU side. The renderer prepends
-// this file to points, mesh, lines, markers and frusta (WGSL has no include).
+// in src/render/gpu_types.rs), the codes shared with the CPU side and the colour + id
+// fragment output. The renderer prepends this file to points, mesh, lines, markers and
+// frusta (WGSL has no include).
 
 struct Frame {
     clip_from_world: mat4x4<f32>,
@@ -30,3 +31,9 @@ const ID_TRIANGLE: u32 = 0x80000000u;
 const ID_CAMERA: u32 = 0xC0000000u;
 
 @group(0) @binding(0) var<uniform> frame: Frame;
+
+// What the opaque 3D primitives write: colour, and the id buffer read by picking.
+struct FragmentOut {
+    @location(0) color: vec4<f32>,
+    @location(1) id: u32,
+}

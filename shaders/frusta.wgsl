@@ -1,6 +1,6 @@
 // The base of each camera frustum as a quad textured with the photo's thumbnail
 // (one layer of a texture array per camera). Clicking it picks the camera.
-// `frame.wgsl` is prepended: `Frame`, `frame`, the MODE_* and ID_* codes.
+// `frame.wgsl` is prepended: `Frame`, `frame`, `FragmentOut`, the MODE_* and ID_* codes.
 
 struct Quad {
     corners: array<vec4<f32>, 4>,
@@ -35,11 +35,6 @@ fn vs_main(@builtin(vertex_index) vertex: u32, @builtin(instance_index) index: u
     out.layer = quads[index].layer;
     out.id = quads[index].id;
     return out;
-}
-
-struct FragmentOut {
-    @location(0) color: vec4<f32>,
-    @location(1) id: u32,
 }
 
 @fragment

@@ -1,6 +1,6 @@
 // World-space line segments drawn as screen-space quads of constant pixel width
 // (camera frustum edges, selections). Depth-tested like the geometry.
-// `frame.wgsl` is prepended: `Frame`, `frame`, the MODE_* and ID_* codes.
+// `frame.wgsl` is prepended: `Frame`, `frame`, `FragmentOut`, the MODE_* and ID_* codes.
 
 struct Segment {
     a: vec3<f32>,
@@ -62,11 +62,6 @@ fn vs_main(@builtin(vertex_index) vertex: u32, @builtin(instance_index) index: u
     out.color = color;
     out.id = s.id;
     return out;
-}
-
-struct FragmentOut {
-    @location(0) color: vec4<f32>,
-    @location(1) id: u32,
 }
 
 @fragment

@@ -1,7 +1,7 @@
 // Triangle mesh by vertex pulling: vertex v of the draw is corner v % 3 of triangle v / 3,
 // so the shader sees all three corners (face normal without derivatives) and the
 // triangle's own labels. Colours: per-vertex RGB, or per-triangle class / instance.
-// `frame.wgsl` is prepended: `Frame`, `frame`, the MODE_* and ID_* codes.
+// `frame.wgsl` is prepended: `Frame`, `frame`, `FragmentOut`, the MODE_* and ID_* codes.
 
 @group(0) @binding(1) var<storage, read> positions: array<f32>;
 @group(0) @binding(2) var<storage, read> indices: array<u32>;
@@ -81,11 +81,6 @@ fn vs_main(@builtin(vertex_index) vertex: u32) -> VertexOut {
         out.shade = 0.35 + 0.65 * lambert;
     }
     return out;
-}
-
-struct FragmentOut {
-    @location(0) color: vec4<f32>,
-    @location(1) id: u32,
 }
 
 @fragment

@@ -3,7 +3,7 @@
 // pixels or metres, round or square, depth-tested at the point's own depth. Positions,
 // appearance and labels are read from storage buffers ("vertex pulling"), so the buffers
 // are uploaded once and label ranges can be rewritten in place.
-// `frame.wgsl` is prepended: `Frame`, `frame`, the MODE_* and ID_* codes.
+// `frame.wgsl` is prepended: `Frame`, `frame`, `FragmentOut`, the MODE_* and ID_* codes.
 
 // xyz per point, relative to the scene origin.
 @group(0) @binding(1) var<storage, read> positions: array<f32>;
@@ -133,11 +133,6 @@ fn vs_pixel(@builtin(vertex_index) slot: u32) -> VertexOut {
     out.id = ID_POINT | index;
     out.color = vec4<f32>(point_color(index), 1.0);
     return out;
-}
-
-struct FragmentOut {
-    @location(0) color: vec4<f32>,
-    @location(1) id: u32,
 }
 
 @fragment
