@@ -276,7 +276,11 @@ impl AshlarApp {
                 });
                 ui.menu_button("Edit", |ui| {
                     let (undo, redo) = ws.undo_redo_labels();
-                    let undo = format!("Undo {} (Ctrl+Z)", undo.unwrap_or_default());
+                    // Ctrl+Z also steps back inside a mask in progress: always offered.
+                    let undo = undo.map_or_else(
+                        || "Undo (Ctrl+Z)".to_owned(),
+                        |u| format!("Undo {u} (Ctrl+Z)"),
+                    );
                     let redo = redo.map(|r| format!("Redo {r} (Ctrl+Shift+Z)"));
                     if ui.button(undo).clicked() {
                         ws.run_action(&ctx, Action::Undo);
