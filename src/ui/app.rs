@@ -76,6 +76,8 @@ pub struct AshlarApp {
     /// The window was closed while an autosave or export was being written: close once
     /// it is done (quitting would kill the writer).
     close_after_write: bool,
+    /// "Save and quit/open" was chosen: go on once that save has been written.
+    awaiting_save: bool,
     closing: bool,
     recoverable: Vec<RecoverableAutosave>,
     gpu: Option<egui_wgpu::RenderState>,
@@ -104,6 +106,7 @@ impl AshlarApp {
             show_help: false,
             leaving: None,
             close_after_write: false,
+            awaiting_save: false,
             closing: false,
         };
         cc.egui_ctx
@@ -336,7 +339,7 @@ impl AshlarApp {
             self.close_after_write = false;
             ctx.send_viewport_cmd(egui::ViewportCommand::Close);
         }
-        let dirty = self.workspace().is_some_and(|w| w.dirty);
+        let dirty = self.workspace().is_some_and(Workspace::is_dirty);
         if close_requested && dirty && !self.closing {
             ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
             self.leaving = Some(Leave::Quit);
@@ -347,12 +350,31 @@ impl AshlarApp {
         let Some(leave) = self.leaving.take() else {
             return;
         };
+        if self.awaiting_save {
+            if self.workspace().is_some_and(Workspace::is_writing) {
+                egui::Modal::new(egui::Id::unique("saving")).show(ctx, |ui| {
+                    ui.horizontal(|ui| {
+                        ui.spinner();
+                        ui.label("Saving…");
+                    });
+                });
+                self.leaving = Some(leave);
+                return;
+            }
+            self.awaiting_save = false;
+            if !self.workspace().is_some_and(Workspace::is_dirty) {
+                self.proceed(ctx, leave);
+                return;
+            }
+            // The save failed (the status line says why): ask again.
+        }
         let verb = match leave {
             Leave::Quit => "quit",
             Leave::Open(_) => "open",
         };
         let mut go = false;
         let mut stay = false;
+        let mut saving = false;
         let modal = egui::Modal::new(egui::Id::unique("unsaved")).show(ctx, |ui| {
             ui.heading("Unsaved changes");
             ui.label("The labels changed since the last save.");
@@ -360,8 +382,8 @@ impl AshlarApp {
                 if ui.button(format!("Save and {verb}")).clicked()
                     && let Some(ws) = self.workspace_mut()
                 {
-                    ws.save(false);
-                    go = !ws.dirty;
+                    ws.save(false, ctx);
+                    saving = ws.is_writing();
                 }
                 if ui.button(format!("Discard and {verb}")).clicked() {
                     if let Some(ws) = self.workspace_mut() {
@@ -375,10 +397,16 @@ impl AshlarApp {
         if stay || modal.should_close() {
             return;
         }
+        self.awaiting_save = saving;
         if !go {
             self.leaving = Some(leave);
             return;
         }
+        self.proceed(ctx, leave);
+    }
+
+    /// Quits, or opens the request, once the workspace is saved or deliberately discarded.
+    fn proceed(&mut self, ctx: &egui::Context, leave: Leave) {
         match leave {
             Leave::Quit => {
                 self.closing = true;
@@ -411,7 +439,7 @@ impl eframe::App for AshlarApp {
             self.options.open = Some(OpenRequest::Scene(path));
         }
         if let Some(request) = self.options.open.take() {
-            if self.workspace().is_some_and(|w| w.dirty) {
+            if self.workspace().is_some_and(Workspace::is_dirty) {
                 self.leaving = Some(Leave::Open(request));
             } else {
                 self.open(&ctx, request);

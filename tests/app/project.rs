@@ -23,14 +23,19 @@ pub fn save_and_reopen(
     expected: &Document,
 ) {
     let target = dir.join("demo.ashlar");
+    let ctx = harness.ctx.clone();
     {
         let ws = harness.state_mut().workspace_mut().unwrap();
-        assert!(ws.dirty, "labels were edited since opening");
-        // "Save as…" asks for the folder with a native dialog, then does exactly this.
-        ws.save_to(&target).unwrap();
-        assert!(!ws.dirty);
-        assert_eq!(ws.project_path.as_deref(), Some(target.as_path()));
+        assert!(ws.is_dirty(), "labels were edited since opening");
+        // "Save as…" asks for the folder with a native dialog, then does exactly this;
+        // the folder is written in the background.
+        ws.save_to(&target, &ctx);
+        assert!(ws.is_writing() && ws.is_dirty(), "unsaved until written");
     }
+    wait_for_writes(harness);
+    let ws = harness.state().workspace().unwrap();
+    assert!(!ws.is_dirty(), "saved: {}", ws.status);
+    assert_eq!(ws.project_path.as_deref(), Some(target.as_path()));
     assert!(target.join("project.json").is_file());
 
     // An edit and its undo make the project dirty again; Ctrl+S writes it in place.
@@ -38,11 +43,12 @@ pub fn save_and_reopen(
     harness.run_steps(2);
     harness.key_press_modifiers(Modifiers::COMMAND | Modifiers::SHIFT, egui::Key::Z);
     harness.run_steps(2);
-    assert!(harness.state().workspace().unwrap().dirty);
+    assert!(harness.state().workspace().unwrap().is_dirty());
     harness.key_press_modifiers(Modifiers::COMMAND, egui::Key::S);
     harness.run_steps(2);
+    wait_for_writes(harness);
     let ws = harness.state().workspace().unwrap();
-    assert!(!ws.dirty, "Ctrl+S saved: {}", ws.status);
+    assert!(!ws.is_dirty(), "Ctrl+S saved: {}", ws.status);
     assert_eq!(ws.document(), expected);
 
     // Project → Export → annotated cloud (PLY), once the dialog has chosen the file; it is
@@ -55,9 +61,7 @@ pub fn save_and_reopen(
         .unwrap()
         .export_to(ExportFormat::Ply, ply.clone(), &ctx);
     assert!(harness.state().workspace().unwrap().is_writing());
-    run_until(harness, "the export", Duration::from_secs(60), |app| {
-        app.workspace().is_some_and(|w| !w.is_writing())
-    });
+    wait_for_writes(harness);
     let ws = harness.state().workspace().unwrap();
     assert!(ws.status.starts_with("exported 1 file(s)"), "{}", ws.status);
     let exported = read_point_cloud(&ply, &ws.scene().labels).unwrap();
@@ -75,7 +79,7 @@ pub fn save_and_reopen(
     );
     let ws = reopened.state().workspace().unwrap();
     assert_eq!(ws.project_path.as_deref(), Some(target.as_path()));
-    assert!(!ws.dirty);
+    assert!(!ws.is_dirty());
     assert_eq!(ws.document(), expected, "save → load round trip");
     recover_autosave(
         &reopened.state().workspace().unwrap().project(),
@@ -108,7 +112,7 @@ fn recover_autosave(project: &ashlar::model::Project, dir: &Path, expected: &Doc
     );
     let ws = harness.state_mut().workspace_mut().unwrap();
     assert_eq!(ws.document(), expected, "autosave → recover round trip");
-    assert!(ws.dirty, "recovered work is unsaved");
+    assert!(ws.is_dirty(), "recovered work is unsaved");
     assert!(
         store.find_recoverable_autosaves().is_empty(),
         "the running session holds the recovered autosave"
@@ -128,7 +132,7 @@ fn opening_over_unsaved_changes_asks_first() {
     let dir = support::temp_dir("open-over-dirty");
     let mut harness = support::harness(support::options(Some(dir.join("demo"))));
     support::open_demo(&mut harness);
-    harness.state_mut().workspace_mut().unwrap().dirty = true;
+    harness.state_mut().workspace_mut().unwrap().mark_changed();
     let open_demo_again = |harness: &mut egui_kittest::Harness<'static, ashlar::ui::AshlarApp>| {
         harness.get_by_label("File").click();
         harness.run();
@@ -142,7 +146,7 @@ fn opening_over_unsaved_changes_asks_first() {
         .state()
         .workspace()
         .expect("the workspace stays open");
-    assert!(ws.dirty, "the unsaved labels are still there");
+    assert!(ws.is_dirty(), "the unsaved labels are still there");
     open_demo_again(&mut harness);
     harness.get_by_label("Discard and open").click();
     harness.step();
@@ -154,6 +158,59 @@ fn opening_over_unsaved_changes_asks_first() {
         &mut harness,
         "the demo again",
         Duration::from_secs(300),
-        |app| app.workspace().is_some_and(|w| !w.dirty),
+        |app| app.workspace().is_some_and(|w| !w.is_dirty()),
+    );
+}
+
+/// Steps until the workspace's background save / export has finished.
+fn wait_for_writes(harness: &mut egui_kittest::Harness<'static, ashlar::ui::AshlarApp>) {
+    run_until(harness, "the write", Duration::from_secs(60), |app| {
+        app.workspace().is_some_and(|w| !w.is_writing())
+    });
+}
+
+/// A save written in the background holds the changes made before it started: an edit
+/// made while it is written stays unsaved. "Save and open" waits for the save, then opens.
+#[test]
+fn background_saves_count_only_what_they_wrote_and_save_and_open_waits_for_them() {
+    let dir = support::temp_dir("background-save");
+    let mut harness = support::harness(support::options(Some(dir.join("demo"))));
+    support::open_demo(&mut harness);
+    let ctx = harness.ctx.clone();
+    let target = dir.join("first.ashlar");
+    {
+        let ws = harness.state_mut().workspace_mut().unwrap();
+        ws.mark_changed();
+        ws.save_to(&target, &ctx);
+        ws.mark_changed();
+    }
+    wait_for_writes(&mut harness);
+    let ws = harness.state().workspace().unwrap();
+    assert!(target.join("project.json").is_file(), "{}", ws.status);
+    assert!(
+        ws.is_dirty(),
+        "the change made during the save is not in it"
+    );
+
+    // The project has a home now, so "Save and open" saves there without a dialog.
+    std::fs::remove_dir_all(&target).unwrap();
+    harness.get_by_label("File").click();
+    harness.run();
+    harness.get_by_label("Open the demo scene").click();
+    harness.run();
+    harness.get_by_label("Save and open").click();
+    run_until(
+        &mut harness,
+        "the save, then the demo",
+        Duration::from_secs(300),
+        // The fresh demo, not the saved workspace: it has no project folder.
+        |app| {
+            app.workspace()
+                .is_some_and(|w| !w.is_dirty() && w.project_path.is_none())
+        },
+    );
+    assert!(
+        target.join("project.json").is_file(),
+        "saved before opening"
     );
 }

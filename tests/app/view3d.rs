@@ -155,7 +155,7 @@ fn a_lasso_relabels_the_points_drawn_inside_and_undo_restores_them() {
         .filter(|&i| labels.class[i] != class_id::LICHEN)
         .count();
     assert_eq!(missed, 0);
-    assert!(ws.dirty);
+    assert!(ws.is_dirty());
 
     harness.key_press_modifiers(Modifiers::COMMAND, egui::Key::Z);
     harness.run_steps(2);

@@ -68,8 +68,8 @@ impl Workspace {
                 self.overlay_dirty = true;
             }
             Action::FrameScene => self.view3d.frame_scene(),
-            Action::Save => self.save(false),
-            Action::SaveAs => self.save(true),
+            Action::Save => self.save(false, ctx),
+            Action::SaveAs => self.save(true, ctx),
             _ => {}
         }
     }
@@ -90,8 +90,7 @@ impl Workspace {
             }
         }
         if let Some(answer) = self.writing.as_ref().and_then(WriteJob::poll) {
-            self.status = answer.unwrap_or_else(|e| e);
-            self.writing = None;
+            self.finish_writing(answer);
         }
         let replies = self.segment.as_ref().map(|w| w.poll()).unwrap_or_default();
         for reply in replies {
@@ -221,7 +220,7 @@ impl Workspace {
             self.view3d.labels_changed(points.span());
         }
         if self.undo.push(edit) {
-            self.dirty = true;
+            self.mark_changed();
         }
         self.overlay_dirty = true;
     }
@@ -245,7 +244,7 @@ impl Workspace {
                 self.status = format!("undid: {}", edit.label);
                 let span = edit.points.as_ref().and_then(|p| p.span());
                 self.view3d.labels_changed(span);
-                self.dirty = true;
+                self.mark_changed();
             }
             None => self.status = "nothing to undo".into(),
         }
@@ -262,7 +261,7 @@ impl Workspace {
                 self.status = format!("redid: {}", edit.label);
                 let span = edit.points.as_ref().and_then(|p| p.span());
                 self.view3d.labels_changed(span);
-                self.dirty = true;
+                self.mark_changed();
             }
             None => self.status = "nothing to redo".into(),
         }

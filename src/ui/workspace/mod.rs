@@ -76,8 +76,13 @@ pub struct Workspace {
     maximized: Maximized,
     /// The last message for the status bar.
     pub status: String,
-    /// Unsaved changes since the last save.
-    pub dirty: bool,
+    /// Changes made since opening (a counter, so a save that runs in the background knows
+    /// which of them it wrote).
+    changes: u64,
+    /// The value of `changes` the last finished save wrote.
+    saved_changes: u64,
+    /// The save in flight: where to, and the `changes` it holds.
+    saving: Option<(PathBuf, u64)>,
     /// Where the project was last saved or loaded from.
     pub project_path: Option<PathBuf>,
 }
@@ -149,13 +154,17 @@ impl Workspace {
             hover_pixel_point: None,
             maximized: Maximized::None,
             status,
-            dirty: false,
+            changes: 0,
+            saved_changes: 0,
+            saving: None,
             project_path: None,
         };
         if let Some(project) = project {
             ws.doc = project.document;
             ws.panel.controls = project.growth;
-            ws.dirty = project.recovered.is_some();
+            if project.recovered.is_some() {
+                ws.mark_changed();
+            }
             ws.project_path = project_path;
             ws.view3d
                 .labels_changed(Some(0..ws.doc.point_labels.class.len()));
@@ -201,6 +210,16 @@ impl Workspace {
     /// The cloud point under the cursor in the 3D view.
     pub fn hovered_point(&self) -> Option<u32> {
         self.view3d.hovered_point
+    }
+
+    /// Whether there are changes no save has written yet.
+    pub fn is_dirty(&self) -> bool {
+        self.changes != self.saved_changes
+    }
+
+    /// Records a change (an edit, a new growth setting): the project is unsaved.
+    pub fn mark_changed(&mut self) {
+        self.changes += 1;
     }
 
     /// The cloud point seen at the pixel under the cursor in the photo (highlighted in 3D).
@@ -339,7 +358,7 @@ impl Workspace {
                 "segmenter: {}{}{}",
                 self.segment.as_ref().map_or("none", |s| s.backend),
                 if pending { " (working…)" } else { "" },
-                if self.dirty { " • unsaved" } else { "" }
+                if self.is_dirty() { " • unsaved" } else { "" }
             );
             status_bar::ui(ui, &self.status, progress, &right);
         });
@@ -364,7 +383,7 @@ impl Workspace {
         }
         // The growth thresholds are saved with the project.
         if self.panel.controls != growth_before {
-            self.dirty = true;
+            self.mark_changed();
         }
         egui::CentralPanel::default().show(ui, |ui| self.centre(ui));
     }

@@ -3,9 +3,9 @@
 //! Ctrl+S writes the project folder (atomically, by `io::project`); while there are
 //! unsaved changes an autosave snapshot is written every [`AUTOSAVE_EVERY`] outside the
 //! project, and cleared after a save or a clean exit, so a crash leaves it behind for the
-//! start screen to offer. Autosaves and exports are written on a worker thread
-//! ([`WriteJob`]), one at a time; Ctrl+S writes at once, since what is saved decides
-//! whether the work counts as unsaved.
+//! start screen to offer. Saves, autosaves and exports are written on a worker thread
+//! ([`WriteJob`]), one at a time; a save records which changes it holds, so edits made
+//! while it is written stay unsaved.
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -59,26 +59,50 @@ impl Workspace {
         )
     }
 
-    /// Saves the project to `dir` (a `NAME.ashlar` folder), becoming its home.
-    pub fn save_to(&mut self, dir: &Path) -> Result<(), String> {
+    /// Starts saving the project to `dir` (a `NAME.ashlar` folder) in the background; once
+    /// it is written, the folder is the project's home and the changes it holds count as
+    /// saved (later ones stay unsaved). Refused while another write runs.
+    pub fn save_to(&mut self, dir: &Path, ctx: &egui::Context) {
+        if let Some(job) = &self.writing {
+            self.status = format!("wait for the {} to finish", job.what);
+            return;
+        }
         let dir = if dir.extension().is_some_and(|e| e == PROJECT_EXTENSION) {
             dir.to_path_buf()
         } else {
             dir.with_extension(PROJECT_EXTENSION)
         };
-        save_project(&dir, &self.project()).map_err(|e| e.to_string())?;
+        let (project, target) = (self.project(), dir.clone());
+        let work = move || {
+            save_project(&target, &project)
+                .map(|()| format!("saved {}", target.display()))
+                .map_err(|e| format!("could not save: {e}"))
+        };
+        self.start_writing(format!("save to {}", dir.display()), work, ctx);
+        if self.writing.is_some() {
+            self.saving = Some((dir, self.changes));
+        }
+    }
+
+    /// Takes the answer of the write in flight: a save that succeeded makes its folder the
+    /// project's home (and ends the old autosave).
+    pub(super) fn finish_writing(&mut self, answer: Result<String, String>) {
+        self.writing = None;
+        let saved = self.saving.take().filter(|_| answer.is_ok());
+        self.status = answer.unwrap_or_else(|e| e);
+        let Some((dir, changes)) = saved else {
+            return;
+        };
         if let Some(store) = &self.autosave.store {
             let _ = store.clear_autosave(&self.autosave.key);
         }
         self.autosave = AutosaveState::new(self.autosave.store.take(), None, Some(&dir));
-        self.status = format!("saved {}", dir.display());
         self.project_path = Some(dir);
-        self.dirty = false;
-        Ok(())
+        self.saved_changes = changes;
     }
 
     /// Ctrl+S: saves where the project lives, else asks for a folder name.
-    pub fn save(&mut self, ask: bool) {
+    pub fn save(&mut self, ask: bool, ctx: &egui::Context) {
         let target = match (&self.project_path, ask) {
             (Some(path), false) => Some(path.clone()),
             _ => rfd::FileDialog::new()
@@ -86,17 +110,15 @@ impl Workspace {
                 .set_file_name(format!("{}.{PROJECT_EXTENSION}", self.scene.name))
                 .save_file(),
         };
-        if let Some(target) = target
-            && let Err(e) = self.save_to(&target)
-        {
-            self.status = format!("could not save: {e}");
+        if let Some(target) = target {
+            self.save_to(&target, ctx);
         }
     }
 
     /// Writes an autosave snapshot when due, and wakes the UI when the next one is (an
     /// idle window does not repaint by itself).
     pub(super) fn autosave_tick(&mut self, ctx: &egui::Context) {
-        if !self.dirty {
+        if !self.is_dirty() {
             return;
         }
         let elapsed = self.autosave.last.elapsed();
