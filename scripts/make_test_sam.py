@@ -86,6 +86,30 @@ def encoder_raw(path):
     save(graph, path)
 
 
+def save_decoder(nodes, name, masks, path):
+    """Saves `nodes` as a decoder graph with SAM's exact ONNX decoder signature and `masks`
+    output masks (1 or the multimask 3)."""
+    f = TensorProto.FLOAT
+    graph = helper.make_graph(
+        nodes,
+        name,
+        [
+            helper.make_tensor_value_info("image_embeddings", f, [1, 256, 64, 64]),
+            helper.make_tensor_value_info("point_coords", f, [1, "N", 2]),
+            helper.make_tensor_value_info("point_labels", f, [1, "N"]),
+            helper.make_tensor_value_info("mask_input", f, [1, 1, 256, 256]),
+            helper.make_tensor_value_info("has_mask_input", f, [1]),
+            helper.make_tensor_value_info("orig_im_size", f, [2]),
+        ],
+        [
+            helper.make_tensor_value_info("masks", f, [1, masks, "H", "W"]),
+            helper.make_tensor_value_info("iou_predictions", f, [1, masks]),
+            helper.make_tensor_value_info("low_res_masks", f, [1, masks, 256, 256]),
+        ],
+    )
+    save(graph, path)
+
+
 def decoder(path, factors, scores):
     m = len(factors)
     n = []
@@ -171,25 +195,7 @@ def decoder(path, factors, scores):
     add("Identity", ["iou"], "iou_predictions")
     low = add("Add", [add("Mul", ["mask_input", "has_mask_input"], "low_in"), "one"], "low")
     add("Expand", [low, "low_shape"], "low_res_masks")
-    f = TensorProto.FLOAT
-    graph = helper.make_graph(
-        n,
-        "test_sam_decoder",
-        [
-            helper.make_tensor_value_info("image_embeddings", f, [1, 256, 64, 64]),
-            helper.make_tensor_value_info("point_coords", f, [1, "N", 2]),
-            helper.make_tensor_value_info("point_labels", f, [1, "N"]),
-            helper.make_tensor_value_info("mask_input", f, [1, 1, 256, 256]),
-            helper.make_tensor_value_info("has_mask_input", f, [1]),
-            helper.make_tensor_value_info("orig_im_size", f, [2]),
-        ],
-        [
-            helper.make_tensor_value_info("masks", f, [1, m, "H", "W"]),
-            helper.make_tensor_value_info("iou_predictions", f, [1, m]),
-            helper.make_tensor_value_info("low_res_masks", f, [1, m, 256, 256]),
-        ],
-    )
-    save(graph, path)
+    save_decoder(n, "test_sam_decoder", m, path)
 
 
 def decoder_post(path):
@@ -236,25 +242,7 @@ def decoder_post(path):
     size = add("Concat", ["lead", add("Cast", ["orig_im_size"], "orig_i", to=TensorProto.INT64)], "out_sizes", axis=0)
     add("Resize", [crop, "", "", size], "masks", mode="linear", coordinate_transformation_mode="half_pixel")
     add("Identity", ["iou"], "iou_predictions")
-    f = TensorProto.FLOAT
-    graph = helper.make_graph(
-        n,
-        "test_sam_decoder_post",
-        [
-            helper.make_tensor_value_info("image_embeddings", f, [1, 256, 64, 64]),
-            helper.make_tensor_value_info("point_coords", f, [1, "N", 2]),
-            helper.make_tensor_value_info("point_labels", f, [1, "N"]),
-            helper.make_tensor_value_info("mask_input", f, [1, 1, 256, 256]),
-            helper.make_tensor_value_info("has_mask_input", f, [1]),
-            helper.make_tensor_value_info("orig_im_size", f, [2]),
-        ],
-        [
-            helper.make_tensor_value_info("masks", f, [1, 1, "H", "W"]),
-            helper.make_tensor_value_info("iou_predictions", f, [1, 1]),
-            helper.make_tensor_value_info("low_res_masks", f, [1, 1, 256, 256]),
-        ],
-    )
-    save(graph, path)
+    save_decoder(n, "test_sam_decoder_post", 1, path)
 
 
 def main():
