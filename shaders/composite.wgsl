@@ -3,6 +3,7 @@
 // pixel is darkened by how much nearer its 8 neighbours at radius 1.4 px are, measured in
 // log2 of linear depth, `shade = exp(−300 · strength · Σ max(0, log2 d − log2 d_n) / 8)`;
 // neighbours on the background add a small constant, outlining silhouettes.
+// `fullscreen.wgsl` is prepended: `FullscreenOut`, `vs_fullscreen`.
 
 struct Composite {
     near: f32,
@@ -19,21 +20,6 @@ struct Composite {
 @group(0) @binding(1) var color_texture: texture_2d<f32>;
 @group(0) @binding(2) var depth_texture: texture_depth_2d;
 
-struct VertexOut {
-    @builtin(position) position: vec4<f32>,
-    @location(0) uv: vec2<f32>,
-}
-
-@vertex
-fn vs_main(@builtin(vertex_index) vertex: u32) -> VertexOut {
-    // One triangle covering the viewport: (-1,-1), (3,-1), (-1,3).
-    let x = f32((vertex << 1u) & 2u);
-    let y = f32(vertex & 2u);
-    var out: VertexOut;
-    out.position = vec4<f32>(2.0 * x - 1.0, 1.0 - 2.0 * y, 0.0, 1.0);
-    out.uv = vec2<f32>(x, y);
-    return out;
-}
 
 fn linear_depth(texel: vec2<i32>, size: vec2<i32>) -> f32 {
     let p = clamp(texel, vec2<i32>(0), size - 1);
@@ -52,7 +38,7 @@ fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
 }
 
 @fragment
-fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
+fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
     let size = vec2<i32>(textureDimensions(color_texture));
     let texel = min(vec2<i32>(in.uv * vec2<f32>(size)), size - 1);
     var color = textureLoad(color_texture, texel, 0).rgb;

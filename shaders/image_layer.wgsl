@@ -1,6 +1,7 @@
 // The 2-D image view: a photo filling the viewport, its class mask blended over it in the
 // palette colours, and projected cloud points as small round splats at their (distorted)
 // pixel positions, which the CPU computes with the exact lens model.
+// `fullscreen.wgsl` is prepended: `FullscreenOut`, `vs_fullscreen`.
 
 struct Layer {
     image_size: vec2<f32>,
@@ -37,23 +38,8 @@ fn output(c: vec3<f32>) -> vec4<f32> {
     return vec4<f32>(c, 1.0);
 }
 
-struct ImageOut {
-    @builtin(position) position: vec4<f32>,
-    @location(0) uv: vec2<f32>,
-}
-
-@vertex
-fn vs_image(@builtin(vertex_index) vertex: u32) -> ImageOut {
-    let x = f32((vertex << 1u) & 2u);
-    let y = f32(vertex & 2u);
-    var out: ImageOut;
-    out.position = vec4<f32>(2.0 * x - 1.0, 1.0 - 2.0 * y, 0.0, 1.0);
-    out.uv = vec2<f32>(x, y);
-    return out;
-}
-
 @fragment
-fn fs_image(in: ImageOut) -> @location(0) vec4<f32> {
+fn fs_image(in: FullscreenOut) -> @location(0) vec4<f32> {
     let size = vec2<i32>(textureDimensions(photo));
     let texel = min(vec2<i32>(in.uv * vec2<f32>(size)), size - 1);
     var color = textureLoad(photo, texel, 0).rgb;

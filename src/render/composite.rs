@@ -4,7 +4,10 @@
 //! paint-callback pass), so this pipeline declares no depth attachment.
 
 use super::gpu_types::CompositeUniform;
-use super::pipeline_util::{bind_group, layout, shader, texture_entry, uniform_entry};
+use super::pipeline_util::{
+    FULLSCREEN_WGSL, bind_group, layout, pipeline_2d, shader, texture_entry, uniform_entry,
+    with_prelude,
+};
 use super::targets::Targets;
 
 /// The composite pipeline and its per-target bind group.
@@ -38,38 +41,20 @@ impl Composite {
         let module = shader(
             device,
             "composite",
-            include_str!("../../shaders/composite.wgsl"),
+            &with_prelude(
+                FULLSCREEN_WGSL,
+                include_str!("../../shaders/composite.wgsl"),
+            ),
         );
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("composite"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("composite"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: None,
-            multisample: wgpu::MultisampleState::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: output_format,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let entries = ("vs_fullscreen", "fs_main");
+        let pipeline = pipeline_2d(
+            device,
+            "composite",
+            &layout,
+            &module,
+            entries,
+            output_format,
+        );
         let uniform = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("composite"),
             size: size_of::<CompositeUniform>() as u64,

@@ -143,36 +143,50 @@ pub fn pack_rgba(c: [u8; 4]) -> u32 {
 #[cfg(test)]
 type StructSize = (&'static str, usize);
 
-/// A shader file: name, source, whether `frame.wgsl` is prepended to it, and the GPU
+/// A shader file: name, source, the shared file prepended to it (if any), and the GPU
 /// structs it declares.
 #[cfg(test)]
-type ShaderEntry = (&'static str, &'static str, bool, &'static [StructSize]);
+type ShaderEntry = (
+    &'static str,
+    &'static str,
+    Option<&'static str>,
+    &'static [StructSize],
+);
+
+#[cfg(test)]
+use super::pipeline_util::{FRAME_WGSL, FULLSCREEN_WGSL};
 
 /// Every shader with the GPU structs it declares and their Rust sizes (for the naga test).
 #[cfg(test)]
 pub const SHADERS: &[ShaderEntry] = &[
     (
+        "fullscreen.wgsl",
+        include_str!("../../shaders/fullscreen.wgsl"),
+        None,
+        &[],
+    ),
+    (
         "frame.wgsl",
         include_str!("../../shaders/frame.wgsl"),
-        false,
+        None,
         &[("Frame", size_of::<FrameUniform>())],
     ),
     (
         "points.wgsl",
         include_str!("../../shaders/points.wgsl"),
-        true,
+        Some(FRAME_WGSL),
         &[("Frame", size_of::<FrameUniform>())],
     ),
     (
         "mesh.wgsl",
         include_str!("../../shaders/mesh.wgsl"),
-        true,
+        Some(FRAME_WGSL),
         &[("Frame", size_of::<FrameUniform>())],
     ),
     (
         "lines.wgsl",
         include_str!("../../shaders/lines.wgsl"),
-        true,
+        Some(FRAME_WGSL),
         &[
             ("Frame", size_of::<FrameUniform>()),
             ("Segment", size_of::<SegmentGpu>()),
@@ -181,7 +195,7 @@ pub const SHADERS: &[ShaderEntry] = &[
     (
         "markers.wgsl",
         include_str!("../../shaders/markers.wgsl"),
-        true,
+        Some(FRAME_WGSL),
         &[
             ("Frame", size_of::<FrameUniform>()),
             ("Marker", size_of::<MarkerGpu>()),
@@ -190,7 +204,7 @@ pub const SHADERS: &[ShaderEntry] = &[
     (
         "frusta.wgsl",
         include_str!("../../shaders/frusta.wgsl"),
-        true,
+        Some(FRAME_WGSL),
         &[
             ("Frame", size_of::<FrameUniform>()),
             ("Quad", size_of::<QuadGpu>()),
@@ -199,13 +213,13 @@ pub const SHADERS: &[ShaderEntry] = &[
     (
         "composite.wgsl",
         include_str!("../../shaders/composite.wgsl"),
-        false,
+        Some(FULLSCREEN_WGSL),
         &[("Composite", size_of::<CompositeUniform>())],
     ),
     (
         "image_layer.wgsl",
         include_str!("../../shaders/image_layer.wgsl"),
-        false,
+        Some(FULLSCREEN_WGSL),
         &[
             ("Layer", size_of::<LayerUniform>()),
             ("ProjectedPoint", size_of::<ProjectedPointGpu>()),
@@ -215,6 +229,7 @@ pub const SHADERS: &[ShaderEntry] = &[
 
 #[cfg(test)]
 mod tests {
+    use super::super::pipeline_util::with_prelude;
     use super::SHADERS;
 
     /// Every `shaders/*.wgsl` parses and validates with naga (so a broken shader fails CI,
@@ -234,15 +249,11 @@ mod tests {
             on_disk, registered,
             "every shader must be listed in SHADERS"
         );
-        for (name, file, prepend_frame, structs) in SHADERS {
+        for (name, file, prelude, structs) in SHADERS {
             let disk = std::fs::read_to_string(dir.join(name)).unwrap();
             assert_eq!(&disk, file);
-            let composed = super::super::pipeline_util::with_frame(file);
-            let source = if *prepend_frame {
-                composed.as_str()
-            } else {
-                file
-            };
+            let composed = prelude.map_or_else(|| (*file).to_owned(), |p| with_prelude(p, file));
+            let source = composed.as_str();
             let module = naga::front::wgsl::parse_str(source)
                 .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
             naga::valid::Validator::new(

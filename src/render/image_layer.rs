@@ -9,7 +9,8 @@ use super::gpu_types::{LayerUniform, ProjectedPointGpu, pack_rgba};
 use super::headless::{begin_output_pass, output_texture, read_texture};
 use super::palette::class_palette;
 use super::pipeline_util::{
-    bind_group, buffer_init, layout, shader, storage_entry, texture_entry, uniform_entry,
+    FULLSCREEN_WGSL, bind_group, buffer_init, layout, pipeline_2d, shader, storage_entry,
+    texture_entry, uniform_entry, with_prelude,
 };
 use super::{GpuContext, RenderError};
 use crate::model::{LabelImage, LabelSet};
@@ -182,43 +183,24 @@ impl ImageLayer {
         let module = shader(
             device,
             "image layer",
-            include_str!("../../shaders/image_layer.wgsl"),
+            &with_prelude(
+                FULLSCREEN_WGSL,
+                include_str!("../../shaders/image_layer.wgsl"),
+            ),
         );
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("image layer"),
-            bind_group_layouts: &[Some(&bind_layout)],
-            immediate_size: 0,
-        });
-        let pipeline = |vs: &str, fs: &str| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("image layer"),
-                layout: Some(&pipeline_layout),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some(vs),
-                    compilation_options: Default::default(),
-                    buffers: &[],
-                },
-                primitive: wgpu::PrimitiveState::default(),
-                depth_stencil: None,
-                multisample: wgpu::MultisampleState::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some(fs),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: output_format,
-                        blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
+        let pipeline = |entries| {
+            pipeline_2d(
+                device,
+                "image layer",
+                &bind_layout,
+                &module,
+                entries,
+                output_format,
+            )
         };
         Self {
-            image_pipeline: pipeline("vs_image", "fs_image"),
-            points_pipeline: pipeline("vs_points", "fs_points"),
+            image_pipeline: pipeline(("vs_fullscreen", "fs_image")),
+            points_pipeline: pipeline(("vs_points", "fs_points")),
             group,
             point_count: points.len() as u32,
         }

@@ -16,7 +16,8 @@
 //!    (image thumbnails on the frustum bases), `markers.rs` ↔ `markers.wgsl` (prompt points,
 //!    picks, ghost markers), `image_layer.rs` ↔ `image_layer.wgsl` (a photo with its mask
 //!    and projected points, the 2-D view). The five 3D primitives share `frame.wgsl` (the
-//!    frame uniform and the colour-mode and id codes), prepended to their source.
+//!    frame uniform and the colour-mode and id codes), prepended to their source; the
+//!    composite and the photo layer share `fullscreen.wgsl` (their vertex stage).
 //! 3. [`Renderer::paint`] only draws a full-screen triangle (`composite.rs` ↔
 //!    `composite.wgsl`) that samples the offscreen colour, applying eye-dome lighting from
 //!    the depth when enabled. It therefore composites into any pass whose colour target has

@@ -96,14 +96,60 @@ pub fn shader(device: &wgpu::Device, label: &str, source: &str) -> wgpu::ShaderM
 /// `shaders/frame.wgsl`: the frame uniform and codes the 3D primitives share.
 pub const FRAME_WGSL: &str = include_str!("../../shaders/frame.wgsl");
 
-/// A 3D primitive's source with `frame.wgsl` prepended (WGSL has no include).
-pub fn with_frame(source: &str) -> String {
-    format!("{FRAME_WGSL}\n{source}")
+/// `shaders/fullscreen.wgsl`: the vertex stage the full-screen passes share.
+pub const FULLSCREEN_WGSL: &str = include_str!("../../shaders/fullscreen.wgsl");
+
+/// `source` with a shared `prelude` file prepended (WGSL has no include).
+pub fn with_prelude(prelude: &str, source: &str) -> String {
+    format!("{prelude}\n{source}")
 }
 
-/// A WGSL module of a 3D primitive (see [`with_frame`]).
+/// A WGSL module of a 3D primitive (`frame.wgsl` prepended).
 pub fn frame_shader(device: &wgpu::Device, label: &str, source: &str) -> wgpu::ShaderModule {
-    shader(device, label, &with_frame(source))
+    shader(device, label, &with_prelude(FRAME_WGSL, source))
+}
+
+/// A pass into `output_format` with no depth and no vertex buffers, with the vertex and
+/// fragment entry points `entries` of `module`: the composite and the photo layer, drawn
+/// in the caller's pass (egui's callback pass has no depth attachment).
+pub fn pipeline_2d(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::BindGroupLayout,
+    module: &wgpu::ShaderModule,
+    (vs, fs): (&str, &str),
+    output_format: wgpu::TextureFormat,
+) -> wgpu::RenderPipeline {
+    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: &[Some(layout)],
+        immediate_size: 0,
+    });
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(label),
+        layout: Some(&pipeline_layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some(vs),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: wgpu::PrimitiveState::default(),
+        depth_stencil: None,
+        multisample: wgpu::MultisampleState::default(),
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some(fs),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format: output_format,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
 }
 
 /// A buffer initialized with `contents`; an empty slice becomes one zero word, since
