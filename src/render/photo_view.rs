@@ -126,7 +126,8 @@ pub fn render_photo_view(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{OpencvIntrinsics, Pose};
+    use crate::model::Pose;
+    use crate::model::camera::test_support::pinhole;
     use nalgebra::Vector3;
 
     /// Without distortion the lookup is the identity scaled by `oversample`: photo pixel
@@ -134,20 +135,8 @@ mod tests {
     /// ⌊(x − x_min)·2f⌋ = ⌊2·col + 1.5⌋ = 2·col + 1 (the ray at that pinhole pixel's centre).
     #[test]
     fn pinhole_lookup_without_distortion_is_a_scaled_identity() {
-        let camera = Camera {
-            width: 40,
-            height: 30,
-            model: CameraModel::Opencv(OpencvIntrinsics {
-                fx: 50.0,
-                fy: 50.0,
-                cx: 20.0,
-                cy: 15.0,
-                k: [0.0; 6],
-                p: [0.0; 2],
-                s: [0.0; 4],
-            }),
-            camera_from_world: Pose::look_at(Vector3::zeros(), Vector3::z(), -Vector3::y()),
-        };
+        let pose = Pose::look_at(Vector3::zeros(), Vector3::z(), -Vector3::y());
+        let camera = pinhole((40, 30), 50.0, [20.0, 15.0], pose);
         let lookup = PhotoLookup::new(&camera, 2.0).unwrap();
         let pw = lookup.pinhole_size[0];
         for (row, col) in [(0u32, 0u32), (7, 13), (29, 39)] {

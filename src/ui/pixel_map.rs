@@ -125,24 +125,14 @@ impl PixelMap {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{CameraModel, OpencvIntrinsics, Pose};
+    use crate::model::Pose;
+    use crate::model::camera::test_support::pinhole;
 
     #[test]
     fn the_nearer_point_wins_and_lookup_finds_it() {
         // A pinhole camera at the origin looking along +z, f = 100 px, principal point at
         // the centre of a 200 × 100 image: (x, y, z) projects to (100 + 100 x/z, 50 + 100 y/z).
-        let camera = Camera {
-            width: 200,
-            height: 100,
-            model: CameraModel::Opencv(OpencvIntrinsics {
-                fx: 100.0,
-                fy: 100.0,
-                cx: 100.0,
-                cy: 50.0,
-                ..OpencvIntrinsics::default()
-            }),
-            camera_from_world: Pose::identity(),
-        };
+        let camera = pinhole((200, 100), 100.0, [100.0, 50.0], Pose::identity());
         let cloud = PointCloud::from_world_positions(&[
             [0.2, 0.1, 2.0],  // → (110, 55), far
             [0.1, 0.05, 1.0], // → (110, 55), near: hides the first

@@ -7,21 +7,12 @@ use crate::model::{CameraModel, OpencvIntrinsics, Pose};
 
 /// A pinhole camera at world `eye` looking along world +z (x right, y down).
 fn pinhole_at(eye: Vector3<f64>, size: u32, focal: f64) -> Camera {
-    Camera {
-        width: size,
-        height: size,
-        model: CameraModel::Opencv(OpencvIntrinsics {
-            fx: focal,
-            fy: focal,
-            cx: f64::from(size) / 2.0,
-            cy: f64::from(size) / 2.0,
-            ..OpencvIntrinsics::default()
-        }),
-        camera_from_world: Pose {
-            rotation: Matrix3::identity(),
-            translation: -eye,
-        },
-    }
+    let centre = f64::from(size) / 2.0;
+    let pose = Pose {
+        rotation: Matrix3::identity(),
+        translation: -eye,
+    };
+    crate::model::camera::test_support::pinhole((size, size), focal, [centre, centre], pose)
 }
 
 fn cloud_at(origin: Vector3<f64>, positions: Vec<[f32; 3]>) -> PointCloud {

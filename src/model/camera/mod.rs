@@ -21,7 +21,7 @@ pub mod metashape;
 pub mod opencv;
 mod projector;
 #[cfg(test)]
-mod test_support;
+pub(crate) mod test_support;
 mod undistort;
 
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};

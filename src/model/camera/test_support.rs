@@ -1,4 +1,4 @@
-//! Shared fixtures for the camera tests.
+//! Shared camera fixtures for the crate's tests.
 
 use super::{Camera, CameraModel, OpencvIntrinsics, Pose};
 
@@ -9,6 +9,29 @@ pub fn camera(width: u32, height: u32, model: CameraModel) -> Camera {
         height,
         model,
         camera_from_world: Pose::identity(),
+    }
+}
+
+/// An undistorted camera of `width × height` with focal length `focal` px, principal
+/// point `centre`, posed by `camera_from_world`: (x, y, z) in the camera frame projects to
+/// `centre + focal · (x, y) / z`.
+pub fn pinhole(
+    (width, height): (u32, u32),
+    focal: f64,
+    centre: [f64; 2],
+    camera_from_world: Pose,
+) -> Camera {
+    Camera {
+        width,
+        height,
+        model: CameraModel::Opencv(OpencvIntrinsics {
+            fx: focal,
+            fy: focal,
+            cx: centre[0],
+            cy: centre[1],
+            ..OpencvIntrinsics::default()
+        }),
+        camera_from_world,
     }
 }
 

@@ -6,18 +6,12 @@ use crate::model::CameraModel;
 use crate::model::{MetashapeIntrinsics, OpencvIntrinsics, Pose};
 
 fn pinhole(width: u32, height: u32) -> Camera {
-    Camera {
-        width,
-        height,
-        model: CameraModel::Opencv(OpencvIntrinsics {
-            fx: 100.0,
-            fy: 100.0,
-            cx: 50.0,
-            cy: 50.0,
-            ..OpencvIntrinsics::default()
-        }),
-        camera_from_world: Pose::identity(),
-    }
+    crate::model::camera::test_support::pinhole(
+        (width, height),
+        100.0,
+        [50.0, 50.0],
+        Pose::identity(),
+    )
 }
 
 /// A square facing the camera (counter-clockwise seen from −z), two triangles.
