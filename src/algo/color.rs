@@ -46,11 +46,23 @@ const RGB_TO_XYZ_OVER_WHITE: [[f32; 3]; 3] = [
     ],
 ];
 
+/// `∛t` for positive normal `t`: Kahan's exponent-thirding bit guess (within 4 %), then two
+/// Halley steps `y ← y (y³ + 2t) / (2y³ + t)`, each cubing the relative error — a few
+/// times cheaper than libm's `cbrtf`, which growth calls for every point.
+fn cbrt_positive(t: f32) -> f32 {
+    let mut y = f32::from_bits(t.to_bits() / 3 + 709_921_077);
+    for _ in 0..2 {
+        let y3 = y * y * y;
+        y *= (y3 + 2.0 * t) / (2.0 * y3 + t);
+    }
+    y
+}
+
 /// CIE's companding function `f(t)` of the L*a*b* definition.
 fn lab_f(t: f32) -> f32 {
     const DELTA: f32 = 6.0 / 29.0;
     if t > DELTA * DELTA * DELTA {
-        t.cbrt()
+        cbrt_positive(t)
     } else {
         t / (3.0 * DELTA * DELTA) + 4.0 / 29.0
     }
@@ -101,6 +113,20 @@ mod tests {
         assert_lab([0, 0, 0], [0.0, 0.0, 0.0]);
         // Mid grey sRGB 128 has Y = 0.2158605, L* = 53.585 (hand-derived from the formulas).
         assert_lab([128, 128, 128], [53.59, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn fast_cube_root_matches_libm() {
+        let mut t = (6.0f32 / 29.0).powi(3);
+        while t < 1.2 {
+            let (fast, exact) = (cbrt_positive(t), t.cbrt());
+            // Within 3 ulp (f32 rounding of the Halley steps).
+            assert!(
+                (fast - exact).abs() <= 4e-7 * exact,
+                "{t}: {fast} vs {exact}"
+            );
+            t *= 1.001;
+        }
     }
 
     #[test]

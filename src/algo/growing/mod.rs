@@ -18,8 +18,8 @@
 //! Growth runs in waves: wave 1 expands from the seeds, wave `w + 1` only from the points
 //! added in wave `w`. Within a wave all candidates are judged against the class state at
 //! the start of the wave; a candidate several classes accept goes to the smallest ΔE,
-//! then the lowest class id (an atomic minimum over `(ΔE bits, class)`, so the outcome does
-//! not depend on scheduling). After each wave the class colours and mean normals are
+//! then the lowest class id (each candidate is judged by one task, so the outcome does not
+//! depend on scheduling). After each wave the class colours and mean normals are
 //! updated and a [`WaveProgress`] is published; the callback may stop the growth.
 //!
 //! # Defaults
@@ -33,7 +33,7 @@
 //! sets each class's threshold instead.
 //! A grown point's confidence is `1 − ΔE / threshold` (1 without colours).
 
-mod candidates;
+mod members;
 mod settings;
 mod wave;
 

@@ -420,3 +420,178 @@ fn ineligible_points_restricted_classes_and_bad_input() {
     .unwrap();
     assert_eq!(result.grown, 0);
 }
+
+/// The wave rule of the module docs written out naively — every open point against every
+/// frontier member — for comparison with the cell-based implementation: the labels added
+/// by each wave.
+fn reference_waves(scene: &Scene, seeds: &[u16], params: &GrowingParams) -> Vec<Vec<(u32, u16)>> {
+    use crate::algo::color::{delta_e76_squared, srgb_to_lab};
+    let n = scene.positions.len();
+    let lab: Vec<[f32; 3]> = scene.colors.iter().map(|&c| srgb_to_lab(c)).collect();
+    let mut class = seeds.to_vec();
+    let ids: Vec<u16> = (1..u16::MAX).filter(|c| class.contains(c)).collect();
+    // Per class: (count, Σ lab, Σ normal) in f64, as the running means are kept.
+    let mut sums: Vec<(f64, [f64; 3], [f64; 3])> = vec![(0.0, [0.0; 3], [0.0; 3]); ids.len()];
+    let slot = |c: u16| ids.iter().position(|&x| x == c).unwrap();
+    let add = |sums: &mut Vec<(f64, [f64; 3], [f64; 3])>, i: usize, c: u16| {
+        let s = &mut sums[slot(c)];
+        s.0 += 1.0;
+        for a in 0..3 {
+            s.1[a] += f64::from(lab[i][a]);
+            s.2[a] += f64::from(scene.normals[i][a]);
+        }
+    };
+    let mut frontier: Vec<usize> = (0..n).filter(|&i| class[i] != 0).collect();
+    for &i in &frontier {
+        add(&mut sums, i, class[i]);
+    }
+    let means = |sums: &[(f64, [f64; 3], [f64; 3])]| -> Vec<([f32; 3], [f32; 3])> {
+        sums.iter()
+            .map(|(count, l, nrm)| {
+                let len = nrm.iter().map(|x| x * x).sum::<f64>().sqrt();
+                (
+                    l.map(|x| (x / count) as f32),
+                    nrm.map(|x| if len > 0.0 { (x / len) as f32 } else { 0.0 }),
+                )
+            })
+            .collect()
+    };
+    let first = means(&sums);
+    let mut spread2 = vec![0.0f64; ids.len()];
+    for &i in &frontier {
+        spread2[slot(class[i])] += f64::from(delta_e76_squared(lab[i], first[slot(class[i])].0));
+    }
+    let thresholds: Vec<f32> = spread2
+        .iter()
+        .zip(&sums)
+        .map(|(s2, s)| params.delta_e_threshold((s2 / s.0).sqrt() as f32))
+        .collect();
+    let r2 = params.radius_m().powi(2);
+    let cos_normal = params
+        .max_normal_angle_deg
+        .clamp(0.0, 180.0)
+        .to_radians()
+        .cos();
+    let sin_plane = params
+        .max_plane_angle_deg
+        .clamp(0.0, 90.0)
+        .to_radians()
+        .sin();
+    let mut waves = Vec::new();
+    loop {
+        let current = means(&sums);
+        let mut added = Vec::new();
+        for c in (0..n).filter(|&c| class[c] == 0) {
+            let mut best: Option<u64> = None;
+            for &m in &frontier {
+                let k = slot(class[m]);
+                let nm = match params.normal_reference {
+                    NormalReference::Local => scene.normals[m],
+                    NormalReference::Global => current[k].1,
+                };
+                let (q, p, nq) = (scene.positions[c], scene.positions[m], scene.normals[c]);
+                let d = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
+                let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                let cos = nq[0] * nm[0] + nq[1] * nm[1] + nq[2] * nm[2];
+                let along = d[0] * nm[0] + d[1] * nm[1] + d[2] * nm[2];
+                let de2 = delta_e76_squared(lab[c], current[k].0);
+                let accepts = nm != [0.0; 3]
+                    && d2 <= r2
+                    && cos >= cos_normal
+                    && along * along <= sin_plane * sin_plane * d2
+                    && de2 <= thresholds[k] * thresholds[k];
+                if accepts {
+                    let key = u64::from(de2.to_bits()) << 16 | u64::from(ids[k]);
+                    best = Some(best.map_or(key, |b| b.min(key)));
+                }
+            }
+            if let Some(key) = best {
+                added.push((c as u32, (key & 0xffff) as u16));
+            }
+        }
+        if added.is_empty() {
+            return waves;
+        }
+        for &(c, k) in &added {
+            class[c as usize] = k;
+            add(&mut sums, c as usize, k);
+        }
+        frontier = added.iter().map(|&(c, _)| c as usize).collect();
+        waves.push(added);
+    }
+}
+
+/// Three classes on a folded, two-coloured surface: the cell-based waves add exactly the
+/// points the naive rule adds, wave by wave, with local and with global normals.
+#[test]
+fn waves_match_the_naive_rule() {
+    let mut rng = Rng::new(11);
+    let floor = jittered_plane(0.8, 0.8, 0.0, 0.02, &mut rng);
+    let ramp: Vec<[f32; 3]> = jittered_plane(0.5, 0.8, 0.0, 0.02, &mut rng)
+        .into_iter()
+        .map(|p| [0.8 + p[0] * 0.9, p[1], p[0] * 0.44])
+        .collect();
+    let floor_len = floor.len();
+    let positions = [floor, ramp].concat();
+    let tilt = 1.0 / (0.9f32 * 0.9 + 0.44 * 0.44).sqrt();
+    let normals: Vec<[f32; 3]> = (0..positions.len())
+        .map(|i| {
+            if i < floor_len {
+                [0.0, 0.0, 1.0]
+            } else {
+                [-0.44 * tilt, 0.0, 0.9 * tilt]
+            }
+        })
+        .collect();
+    let colors: Vec<[u8; 3]> = positions
+        .iter()
+        .map(|p| {
+            let jitter = (rng.unit() * 20.0) as u8;
+            if p[1] < 0.45 {
+                [120 + jitter, 110, 100]
+            } else {
+                [60, 90 + jitter, 60]
+            }
+        })
+        .collect();
+    let scene = Scene {
+        positions,
+        normals,
+        colors,
+    };
+    let mut labels = PointLabels::unlabeled(scene.positions.len());
+    scene.seed(&mut labels, [0.2, 0.2, 0.0], 0.05, 2);
+    scene.seed(&mut labels, [0.3, 0.7, 0.0], 0.05, 3);
+    scene.seed(&mut labels, [0.6, 0.4, 0.0], 0.04, 4);
+    let seeds = labels.class.clone();
+    for reference in [NormalReference::Local, NormalReference::Global] {
+        let p = GrowingParams {
+            gsd_m: 0.008,
+            max_normal_angle_deg: 15.0,
+            normal_reference: reference,
+            ..GrowingParams::default()
+        };
+        let expected = reference_waves(&scene, &seeds, &p);
+        let mut grown = labels.clone();
+        let mut waves = Vec::new();
+        grow_regions(&scene.index(), &scene.input(), &mut grown, &p, |w| {
+            let mut added: Vec<(u32, u16)> = w
+                .added
+                .iter()
+                .map(|&i| (i, w.labels.class[i as usize]))
+                .collect();
+            added.sort_unstable();
+            waves.push(added);
+            ControlFlow::Continue(())
+        })
+        .unwrap();
+        assert!(
+            expected.len() > 5,
+            "{reference:?}: the scene grows over several waves"
+        );
+        assert_eq!(waves.len(), expected.len(), "{reference:?}: wave count");
+        for (w, (got, want)) in waves.iter().zip(&expected).enumerate() {
+            assert_eq!(got, want, "{reference:?}: wave {}", w + 1);
+        }
+    }
+}

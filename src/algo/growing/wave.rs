@@ -1,27 +1,30 @@
-//! One growth wave, in parallel over the coarse grid cells the frontier occupies.
+//! One growth wave, in parallel over the coarse grid cells ("runs") that hold open
+//! points next to the frontier.
 //!
-//! Frontier points are grouped by the grid cell of the first level whose cells are at
-//! least `r` wide, so a group's candidates all lie in the 3×3×3 block of such cells
-//! around it. Inside the block only fine cells that still hold open (unlabeled, eligible)
-//! points and lie within `r` of the group's bounding box are scanned; their points'
-//! positions, normals and colours are copied side by side, so each member of the group
-//! tests them in one sequential, branch-free pass and touches the shared claim array only
-//! for the candidates that pass.
+//! Coarse cells are those of the first level at least `r` wide, so every member that can
+//! reach a candidate lies in the 3×3×3 block of runs around the candidate's run. Each
+//! task owns one such run: it collects the frontier members of the block within `r` of
+//! the run's open cells, then, fine cell by fine cell, the members within `r` of that
+//! cell. A candidate asks the classes whose colour it passes, closest colour first, and
+//! takes the first class one of whose members accepts it geometrically — so a candidate
+//! that joins costs a few tests, not one per member in reach, and no two tasks ever
+//! judge the same candidate (no shared claims, no atomics). Runs are processed and their
+//! results concatenated in Morton order, which is ascending slot order.
 
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::ops::Range;
 
 use rayon::prelude::*;
 
-use super::candidates::{Candidates, Criteria};
+use super::members::{Criteria, Member, Members};
 use super::{ClassCount, GrowingInput, GrowingParams, NormalReference, lab_in_slot_order};
 use crate::algo::color::{Lab, delta_e76_squared};
 use crate::algo::spatial_index::{LevelCells, SpatialIndex};
 
-/// Marks a candidate no class has claimed in this wave.
-const UNCLAIMED: u64 = u64::MAX;
-
 /// Marks a class id that does not grow.
 const NOT_GROWING: u16 = u16::MAX;
+
+/// Marks a run without frontier members in the current wave.
+const NO_GROUP: u32 = u32::MAX;
 
 /// Running statistics of one growing class.
 struct ClassState {
@@ -66,12 +69,35 @@ pub(super) struct State {
     open: Vec<bool>,
     normals: Vec<[f32; 3]>,
     lab: Option<Vec<Lab>>,
-    claims: Vec<AtomicU64>,
     open_per_cell: Vec<u32>,
+    open_per_run: Vec<u32>,
     classes: Vec<ClassState>,
     class_index: Vec<u16>,
     frontier: Vec<u32>,
     levels: LevelCells,
+    /// The occupied runs of each run's 3×3×3 block: `block[block_start[r]..block_start[r + 1]]`.
+    block: Vec<u32>,
+    block_start: Vec<u32>,
+    /// The frontier group of each run during a wave ([`NO_GROUP`] otherwise).
+    group_of_run: Vec<u32>,
+}
+
+/// The frontier members of one run in a wave.
+struct Group {
+    run: usize,
+    /// Their range in the frontier.
+    members: Range<usize>,
+    /// Their bounding box.
+    lo: [f32; 3],
+    hi: [f32; 3],
+}
+
+/// Per-task buffers of a wave.
+#[derive(Default)]
+struct Scratch {
+    block: Vec<Member>,
+    near: Members,
+    passing: Vec<(u64, usize)>,
 }
 
 impl State {
@@ -94,6 +120,12 @@ impl State {
             .into_par_iter()
             .map(|id| index.cell_slots(id).filter(|&s| open[s]).count() as u32)
             .collect();
+        let levels = run_level(index, params.radius_m());
+        let open_per_run: Vec<u32> = (0..levels.run_count())
+            .into_par_iter()
+            .map(|run| levels.cells(run).map(|id| open_per_cell[id]).sum())
+            .collect();
+        let (block, block_start) = block_runs(index, &levels);
 
         let present = class
             .par_chunks(1 << 16)
@@ -151,18 +183,19 @@ impl State {
             }
         }
         Self {
-            claims: (0..class.len())
-                .map(|_| AtomicU64::new(UNCLAIMED))
-                .collect(),
             class,
             open,
             normals,
             lab,
             open_per_cell,
+            group_of_run: vec![NO_GROUP; levels.run_count()],
+            open_per_run,
             classes,
             class_index,
             frontier,
-            levels: index.level_cells(index.level_for_radius(params.radius_m())),
+            levels,
+            block,
+            block_start,
         }
     }
 
@@ -180,7 +213,7 @@ impl State {
     /// Runs one wave from the frontier: the points it adds as (slot, class, confidence),
     /// ascending slot.
     pub(super) fn expand(
-        &self,
+        &mut self,
         index: &SpatialIndex,
         params: &GrowingParams,
     ) -> Vec<(u32, u16, f32)> {
@@ -188,106 +221,173 @@ impl State {
         if self.frontier.is_empty() || radius.is_nan() || radius <= 0.0 {
             return Vec::new();
         }
-        let level = self.levels.level();
-        let coarse = |slot: &u32| index.coarse_coords(index.cell_of(*slot as usize), level);
-        let groups: Vec<&[u32]> = self
-            .frontier
-            .chunk_by(|a, b| coarse(a) == coarse(b))
-            .collect();
-        let criteria = Criteria::new(params);
-        let mut added: Vec<u32> = groups
-            .par_iter()
-            .map_init(Candidates::default, |candidates, group| {
-                self.gather_candidates(index, group, radius, candidates);
-                let mut claimed = Vec::new();
-                let first = self.class[group[0] as usize];
-                let group_class = group
-                    .iter()
-                    .all(|&m| self.class[m as usize] == first)
-                    .then_some(first);
-                for &member in *group {
-                    let member = member as usize;
-                    self.try_claims(
-                        index,
-                        member,
-                        group_class,
-                        candidates,
-                        &criteria,
-                        &mut claimed,
-                    );
+        let run_of = |slot: u32| self.levels.run_of(index.cell_of(slot as usize));
+        let mut groups: Vec<Group> = Vec::new();
+        let mut start = 0;
+        for chunk in self.frontier.chunk_by(|a, b| run_of(*a) == run_of(*b)) {
+            groups.push(Group {
+                run: run_of(chunk[0]),
+                members: start..start + chunk.len(),
+                lo: [0.0; 3],
+                hi: [0.0; 3],
+            });
+            start += chunk.len();
+        }
+        let positions = index.sorted_positions();
+        groups.par_iter_mut().for_each(|group| {
+            let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+            for &m in &self.frontier[group.members.clone()] {
+                let p = positions[m as usize];
+                for a in 0..3 {
+                    lo[a] = lo[a].min(p[a]);
+                    hi[a] = hi[a].max(p[a]);
                 }
-                claimed
+            }
+            (group.lo, group.hi) = (lo, hi);
+        });
+        for (g, group) in groups.iter().enumerate() {
+            self.group_of_run[group.run] = g as u32;
+        }
+
+        let this = &*self;
+        let level = self.levels.level();
+        let radius2 = radius * radius;
+        let mut targets: Vec<u32> = groups
+            .par_iter()
+            .flat_map_iter(|group| {
+                this.block_runs(group.run)
+                    .filter(move |&r| {
+                        this.open_per_run[r] > 0 && {
+                            let (lo, hi) = index.level_box(this.levels.cells(r).start, level);
+                            box_box_gap2(group.lo, group.hi, lo, hi) <= radius2
+                        }
+                    })
+                    .map(|r| r as u32)
             })
-            .flatten()
             .collect();
-        added.par_sort_unstable();
-        added
-            .into_iter()
-            .map(|slot| {
-                let key = self.claims[slot as usize].load(Ordering::Relaxed);
-                let class = (key & 0xffff) as u16;
-                let delta_e = f32::from_bits((key >> 16) as u32).sqrt();
-                let threshold =
-                    self.classes[usize::from(self.class_index[usize::from(class)])].max_delta_e;
-                let confidence = if self.lab.is_some() && threshold > 0.0 {
-                    (1.0 - delta_e / threshold).clamp(0.0, 1.0)
-                } else {
-                    1.0
-                };
-                (slot, class, confidence)
+        targets.par_sort_unstable();
+        targets.dedup();
+        let criteria = Criteria::new(params);
+        let parts: Vec<Vec<(u32, u16, f32)>> = targets
+            .par_iter()
+            .map_init(Scratch::default, |scratch, &run| {
+                this.claim_run(index, &groups, run as usize, &criteria, scratch)
             })
-            .collect()
+            .collect();
+
+        for group in &groups {
+            self.group_of_run[group.run] = NO_GROUP;
+        }
+        parts.concat()
     }
 
-    /// Copies the open points near a frontier group into `candidates`, cell by cell.
-    fn gather_candidates(
+    /// The occupied runs of the 3×3×3 block around run `run`.
+    fn block_runs(&self, run: usize) -> impl Iterator<Item = usize> {
+        let range = self.block_start[run] as usize..self.block_start[run + 1] as usize;
+        self.block[range].iter().map(|&r| r as usize)
+    }
+
+    /// Judges the open points of run `run` against the frontier members in reach: the
+    /// points that join, as (slot, class, confidence), ascending slot.
+    fn claim_run(
         &self,
         index: &SpatialIndex,
-        group: &[u32],
-        radius: f32,
-        candidates: &mut Candidates,
-    ) {
-        candidates.clear();
-        let levels = &self.levels;
-        let level = levels.level();
+        groups: &[Group],
+        run: usize,
+        criteria: &Criteria,
+        scratch: &mut Scratch,
+    ) -> Vec<(u32, u16, f32)> {
         let positions = index.sorted_positions();
+        let open_cells = || {
+            self.levels
+                .cells(run)
+                .filter(|&id| self.open_per_cell[id] > 0)
+        };
         let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
-        for &s in group {
-            let p = positions[s as usize];
+        for id in open_cells() {
+            let (cell_lo, cell_hi) = index.cell_box(id);
             for a in 0..3 {
-                lo[a] = lo[a].min(p[a]);
-                hi[a] = hi[a].max(p[a]);
+                lo[a] = lo[a].min(cell_lo[a]);
+                hi[a] = hi[a].max(cell_hi[a]);
             }
         }
-        let center = index
-            .coarse_coords(index.cell_of(group[0] as usize), level)
-            .map(i64::from);
-        for c in SpatialIndex::block_coords(level, center) {
-            for id in levels.ids(c) {
-                if self.open_per_cell[id] == 0 {
+        scratch.block.clear();
+        for neighbour in self.block_runs(run) {
+            let group = self.group_of_run[neighbour];
+            if group == NO_GROUP {
+                continue;
+            }
+            let group = &groups[group as usize];
+            if box_box_gap2(group.lo, group.hi, lo, hi) > criteria.radius2 {
+                continue;
+            }
+            for &m in &self.frontier[group.members.clone()] {
+                let m = m as usize;
+                let position = positions[m];
+                if box_gap2(position, lo, hi) > criteria.radius2 {
                     continue;
                 }
-                let (cell_lo, cell_hi) = index.cell_box(id);
-                let gap2: f32 = (0..3)
-                    .map(|a| {
-                        (cell_lo[a] - hi[a])
-                            .max(lo[a] - cell_hi[a])
-                            .max(0.0)
-                            .powi(2)
-                    })
-                    .sum();
-                if gap2 > radius * radius {
-                    continue;
+                let class = self.class_index[usize::from(self.class[m])];
+                let normal = match criteria.reference {
+                    NormalReference::Local => self.normals[m],
+                    NormalReference::Global => self.classes[usize::from(class)].mean_normal,
+                };
+                if normal != [0.0; 3] {
+                    scratch.block.push(Member {
+                        class,
+                        position,
+                        normal,
+                    });
                 }
-                let start = candidates.slots.len();
-                for s in index.cell_slots(id).filter(|&s| self.open[s]) {
-                    candidates.push(s, positions[s], self.normals[s], self.lab_of(s));
-                }
-                candidates
-                    .cells
-                    .push((cell_lo, cell_hi, start..candidates.slots.len()));
             }
         }
+        if scratch.block.is_empty() {
+            return Vec::new();
+        }
+        scratch.block.sort_by_key(|m| m.class);
+
+        let mut joined = Vec::new();
+        for id in open_cells() {
+            let (cell_lo, cell_hi) = index.cell_box(id);
+            let Scratch {
+                block,
+                near,
+                passing,
+            } = scratch;
+            near.fill(block, |m| {
+                box_gap2(m.position, cell_lo, cell_hi) <= criteria.radius2
+            });
+            if near.is_empty() {
+                continue;
+            }
+            for slot in index.cell_slots(id).filter(|&s| self.open[s]) {
+                let lab = self.lab_of(slot);
+                passing.clear();
+                for (k, (class, _)) in near.runs.iter().enumerate() {
+                    let state = &self.classes[usize::from(*class)];
+                    let de2 = delta_e76_squared(lab, self.mean_lab(state));
+                    if de2 <= state.max_delta_e * state.max_delta_e {
+                        passing.push((u64::from(de2.to_bits()) << 16 | u64::from(state.id), k));
+                    }
+                }
+                passing.sort_unstable();
+                let (q, nq) = (positions[slot], self.normals[slot]);
+                let winner = passing
+                    .iter()
+                    .find(|&&(_, k)| near.any_accepts(near.runs[k].1.clone(), q, nq, criteria));
+                if let Some(&(key, k)) = winner {
+                    let state = &self.classes[usize::from(near.runs[k].0)];
+                    let delta_e = f32::from_bits((key >> 16) as u32).sqrt();
+                    let confidence = if self.lab.is_some() && state.max_delta_e > 0.0 {
+                        (1.0 - delta_e / state.max_delta_e).clamp(0.0, 1.0)
+                    } else {
+                        1.0
+                    };
+                    joined.push((slot as u32, state.id, confidence));
+                }
+            }
+        }
+        joined
     }
 
     /// The colour of `slot` (zero without colours, where every ΔE is 0).
@@ -295,61 +395,12 @@ impl State {
         self.lab.as_ref().map_or([0.0; 3], |lab| lab[slot])
     }
 
-    /// Lets `member` claim every candidate that passes the three criteria for its class;
-    /// `group_class` is the class of every member of the group, if they share one.
-    fn try_claims(
-        &self,
-        index: &SpatialIndex,
-        member: usize,
-        group_class: Option<u16>,
-        candidates: &mut Candidates,
-        criteria: &Criteria,
-        claimed: &mut Vec<u32>,
-    ) {
-        let ci = self.class_index[usize::from(self.class[member])];
-        let Some(class) = self.classes.get(usize::from(ci)) else {
-            return;
-        };
-        let n = match criteria.reference {
-            NormalReference::Local => self.normals[member],
-            NormalReference::Global => class.mean_normal,
-        };
-        if n == [0.0; 3] {
-            return;
-        }
-        let p = index.sorted_positions()[member];
-        let mean = if self.lab.is_some() {
+    /// The colour candidates are compared with for `class` (zero without colours).
+    fn mean_lab(&self, class: &ClassState) -> Lab {
+        if self.lab.is_some() {
             class.mean_lab
         } else {
             [0.0; 3]
-        };
-        let max_delta_e2 = class.max_delta_e * class.max_delta_e;
-        let single_class = group_class == Some(class.id);
-        for k in 0..candidates.cells.len() {
-            let (lo, hi, range) = &candidates.cells[k];
-            let gap2: f32 = (0..3)
-                .map(|a| (lo[a] - p[a]).max(p[a] - hi[a]).max(0.0).powi(2))
-                .sum();
-            if gap2 > criteria.radius2 {
-                continue;
-            }
-            let range = range.clone();
-            let passed = candidates.scan(range, criteria, p, n, mean, max_delta_e2);
-            for i in 0..passed {
-                let j = candidates.passed(i);
-                let c = candidates.slots[j] as usize;
-                let de2 = delta_e76_squared(candidates.lab(j), mean);
-                let key = u64::from(de2.to_bits()) << 16 | u64::from(class.id);
-                if self.claims[c].load(Ordering::Relaxed) > key
-                    && self.claims[c].fetch_min(key, Ordering::Relaxed) == UNCLAIMED
-                {
-                    claimed.push(c as u32);
-                }
-                if single_class {
-                    // Every member of the group offers this same key: none can do better.
-                    candidates.retire(j);
-                }
-            }
         }
     }
 
@@ -360,7 +411,9 @@ impl State {
             let s = slot as usize;
             self.class[s] = class;
             self.open[s] = false;
-            self.open_per_cell[index.cell_of(s)] -= 1;
+            let cell = index.cell_of(s);
+            self.open_per_cell[cell] -= 1;
+            self.open_per_run[self.levels.run_of(cell)] -= 1;
             let ci = usize::from(self.class_index[usize::from(class)]);
             let lab = self.lab.as_ref().map(|l| l[s]);
             self.classes[ci].add(lab, self.normals[s]);
@@ -368,4 +421,56 @@ impl State {
         }
         self.classes.iter_mut().for_each(ClassState::update_means);
     }
+}
+
+/// Points a run should hold on average: smaller runs make the per-run bookkeeping (block
+/// lists, member gathering) outweigh the candidate tests.
+const MIN_POINTS_PER_RUN: usize = 48;
+
+/// The runs growth works on: cells of the first level at least `radius` wide that hold
+/// [`MIN_POINTS_PER_RUN`] points on average.
+fn run_level(index: &SpatialIndex, radius: f32) -> LevelCells {
+    let mut levels = index.level_cells(index.level_for_radius(radius));
+    while levels.run_count() > 1 && index.len() < MIN_POINTS_PER_RUN * levels.run_count() {
+        levels = index.level_cells(levels.level() + 1);
+    }
+    levels
+}
+
+/// The occupied runs of every run's 3×3×3 block, flattened, and where each run's list
+/// starts (looked up once: a wave would otherwise hash 27 coordinates per run it visits).
+fn block_runs(index: &SpatialIndex, levels: &LevelCells) -> (Vec<u32>, Vec<u32>) {
+    let level = levels.level();
+    let lists: Vec<Vec<u32>> = (0..levels.run_count())
+        .into_par_iter()
+        .map(|run| {
+            let center = index
+                .coarse_coords(levels.cells(run).start, level)
+                .map(i64::from);
+            SpatialIndex::block_coords(level, center)
+                .filter_map(|c| levels.run(c))
+                .map(|r| r as u32)
+                .collect()
+        })
+        .collect();
+    let mut starts = Vec::with_capacity(lists.len() + 1);
+    starts.push(0);
+    for list in &lists {
+        starts.push(starts[starts.len() - 1] + list.len() as u32);
+    }
+    (lists.concat(), starts)
+}
+
+/// Squared distance between the boxes `[lo_a, hi_a]` and `[lo_b, hi_b]` (0 when they meet).
+fn box_box_gap2(lo_a: [f32; 3], hi_a: [f32; 3], lo_b: [f32; 3], hi_b: [f32; 3]) -> f32 {
+    (0..3)
+        .map(|a| (lo_b[a] - hi_a[a]).max(lo_a[a] - hi_b[a]).max(0.0).powi(2))
+        .sum()
+}
+
+/// Squared distance from `p` to the box `[lo, hi]` (0 inside).
+fn box_gap2(p: [f32; 3], lo: [f32; 3], hi: [f32; 3]) -> f32 {
+    (0..3)
+        .map(|a| (lo[a] - p[a]).max(p[a] - hi[a]).max(0.0).powi(2))
+        .sum()
 }

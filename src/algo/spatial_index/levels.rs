@@ -1,9 +1,10 @@
 //! Constant-time lookup of the fine cells inside a coarse cell of one level.
 //!
 //! The fine cells of a level-`j` cell are one contiguous run of cell numbers (Morton
-//! order), so a hash table from the level-`j` key to the run's first cell number answers
+//! order), so a hash table from the level-`j` key to the run's number answers
 //! [`super::SpatialIndex::cell_ids`] without its two binary searches over all cell keys —
-//! region growing asks it 27 times per frontier group and wave.
+//! region growing asks it 27 times per frontier run and wave. Runs are numbered in Morton
+//! order, so ascending runs hold ascending slots.
 
 use std::ops::Range;
 
@@ -15,6 +16,7 @@ pub(crate) struct LevelCells {
     level: u32,
     table: CellTable,
     first: Vec<u32>,
+    run_of_cell: Vec<u32>,
 }
 
 impl LevelCells {
@@ -23,15 +25,24 @@ impl LevelCells {
         self.level
     }
 
-    /// The occupied fine-cell numbers inside the level cell with coordinates `cell`.
-    pub(crate) fn ids(&self, cell: [u32; 3]) -> Range<usize> {
-        match self.table.get(morton::encode(cell)) {
-            Some(run) => {
-                let run = run as usize;
-                self.first[run] as usize..self.first[run + 1] as usize
-            }
-            None => 0..0,
-        }
+    /// Number of occupied level cells (runs).
+    pub(crate) fn run_count(&self) -> usize {
+        self.first.len() - 1
+    }
+
+    /// The run of the level cell with coordinates `cell`, if it holds points.
+    pub(crate) fn run(&self, cell: [u32; 3]) -> Option<usize> {
+        self.table.get(morton::encode(cell)).map(|run| run as usize)
+    }
+
+    /// The fine-cell numbers of run `run`.
+    pub(crate) fn cells(&self, run: usize) -> Range<usize> {
+        self.first[run] as usize..self.first[run + 1] as usize
+    }
+
+    /// The run holding fine cell `id`.
+    pub(crate) fn run_of(&self, id: usize) -> usize {
+        self.run_of_cell[id] as usize
     }
 }
 
@@ -41,18 +52,21 @@ impl SpatialIndex {
         let shift = 3 * level.min(morton::BITS);
         let mut keys = Vec::new();
         let mut first = Vec::new();
+        let mut run_of_cell = Vec::with_capacity(self.cell_keys.len());
         for (id, &key) in self.cell_keys.iter().enumerate() {
             let coarse = key >> shift;
             if keys.last() != Some(&coarse) {
                 keys.push(coarse);
                 first.push(id as u32);
             }
+            run_of_cell.push((keys.len() - 1) as u32);
         }
         first.push(self.cell_keys.len() as u32);
         LevelCells {
             level,
             table: CellTable::new(&keys),
             first,
+            run_of_cell,
         }
     }
 }
@@ -91,15 +105,22 @@ mod tests {
                 for y in 0..=dims {
                     for x in 0..=dims {
                         // Empty runs may sit anywhere; only their emptiness matters.
-                        let want = Some(index.cell_ids(level, [x, y, z]))
-                            .filter(|r| !r.is_empty())
-                            .unwrap_or(0..0);
-                        found += want.len();
-                        assert_eq!(cells.ids([x, y, z]), want, "level {level} {x} {y} {z}");
+                        let want = Some(index.cell_ids(level, [x, y, z])).filter(|r| !r.is_empty());
+                        found += want.as_ref().map_or(0, |r| r.len());
+                        let got = cells.run([x, y, z]).map(|run| cells.cells(run));
+                        assert_eq!(got, want, "level {level} {x} {y} {z}");
+                        for id in got.into_iter().flatten() {
+                            assert_eq!(
+                                cells.cells(cells.run_of(id)).start,
+                                want.clone().unwrap().start
+                            );
+                        }
                     }
                 }
             }
             assert_eq!(found, index.cell_count());
+            let runs: usize = (0..cells.run_count()).map(|r| cells.cells(r).len()).sum();
+            assert_eq!(runs, index.cell_count());
         }
     }
 }

@@ -123,6 +123,14 @@ impl SpatialIndex {
         (lo, lo.map(|x| x + self.cell_size))
     }
 
+    /// The axis-aligned box of the level-`level` cell holding fine cell `id`.
+    pub(crate) fn level_box(&self, id: usize, level: u32) -> ([f32; 3], [f32; 3]) {
+        let size = self.cell_size * (1u64 << level) as f32;
+        let c = self.coarse_coords(id, level);
+        let lo: [f32; 3] = std::array::from_fn(|a| self.min[a] + c[a] as f32 * size);
+        (lo, lo.map(|x| x + size))
+    }
+
     /// The first level whose cells are at least `radius` wide (capped at the top level).
     pub(crate) fn level_for_radius(&self, radius: f32) -> u32 {
         (0..=self.top_level)
