@@ -12,7 +12,9 @@ use super::fusion::{FusionParams, ViewInput, apply_fusion, fuse_views};
 use super::growing::{GrowingInput, GrowingParams, GrowingResult, WaveProgress, grow_regions};
 use super::normals::{NormalParams, Orientation, estimate_normals};
 use super::outliers::{OutlierParams, remove_statistical_outliers};
-use super::projection::{ClassMask, MappingParams, MappingResult, Spacing, map_image};
+use super::projection::{
+    ClassMask, MappingParams, MappingPoints, MappingResult, Spacing, map_points,
+};
 use super::spatial_index::{IndexParams, SpatialIndex};
 use super::summary::{PropagationSummary, summarize};
 use crate::model::{Camera, LabelImage, LabelSet, PointCloud};
@@ -168,40 +170,7 @@ pub fn propagate(
         timings.normals_secs = clock.elapsed().as_secs_f64();
     }
 
-    let clock = Instant::now();
-    let spacing = index.local_spacing(4);
-    timings.spacing_secs = clock.elapsed().as_secs_f64();
-    let mapping_params = MappingParams {
-        spacing: Spacing::PerPoint(&spacing),
-        splat_scale: params.splat_scale,
-        depth_tolerance: params.depth_tolerance,
-        border_erosion_px: params.border_erosion_px,
-        ..MappingParams::default()
-    };
-    let map = |image: usize,
-               camera: &Camera,
-               mask: &LabelImage|
-     -> Result<MappingResult, PropagateError> {
-        let mask = ClassMask {
-            width: mask.width,
-            height: mask.height,
-            pixels: &mask.values,
-        };
-        map_image(cloud, camera, &mask, &mapping_params).map_err(|e| PropagateError::Mapping {
-            image,
-            reason: e.to_string(),
-        })
-    };
-    let mut class_maps = Vec::with_capacity(images.len());
-    let mut instance_maps = Vec::new();
-    for (i, image) in images.iter().enumerate() {
-        let clock = Instant::now();
-        class_maps.push((map(i, image.camera, image.classes)?, image.confidence));
-        if let Some(instances) = image.instances {
-            instance_maps.push((map(i, image.camera, instances)?, image.confidence));
-        }
-        timings.mapping_secs.push(clock.elapsed().as_secs_f64());
-    }
+    let (class_maps, instance_maps) = map_images(cloud, &index, images, params, &mut timings)?;
 
     let clock = Instant::now();
     let point_count = cloud.len();
@@ -259,4 +228,62 @@ pub fn propagate(
         outliers,
         timings,
     })
+}
+
+/// One mapping per image, with the image's mask confidence.
+type ImageMaps = Vec<(MappingResult, f32)>;
+
+/// Maps every image's class masks (and instance masks, where given) onto the cloud,
+/// walking it in the index's Morton order. The spacing and the slot-ordered normals this
+/// needs are dropped on return, before growth allocates its state.
+fn map_images(
+    cloud: &PointCloud,
+    index: &SpatialIndex,
+    images: &[MaskedImage<'_>],
+    params: &PropagateParams,
+    timings: &mut PropagateTimings,
+) -> Result<(ImageMaps, ImageMaps), PropagateError> {
+    let clock = Instant::now();
+    let spacing = index.local_spacing(4);
+    timings.spacing_secs = clock.elapsed().as_secs_f64();
+    // Mapping walks the points in the index's Morton order (see `projection`).
+    let slot_normals = cloud.normals.as_deref().map(|n| index.to_slot_order(n));
+    let points = MappingPoints {
+        positions: index.sorted_positions(),
+        normals: slot_normals.as_deref(),
+        ids: Some(index.original()),
+        origin: cloud.origin,
+    };
+    let mapping_params = MappingParams {
+        spacing: Spacing::PerPoint(&spacing),
+        splat_scale: params.splat_scale,
+        depth_tolerance: params.depth_tolerance,
+        border_erosion_px: params.border_erosion_px,
+        ..MappingParams::default()
+    };
+    let map = |image: usize,
+               camera: &Camera,
+               mask: &LabelImage|
+     -> Result<MappingResult, PropagateError> {
+        let mask = ClassMask {
+            width: mask.width,
+            height: mask.height,
+            pixels: &mask.values,
+        };
+        map_points(&points, camera, &mask, &mapping_params).map_err(|e| PropagateError::Mapping {
+            image,
+            reason: e.to_string(),
+        })
+    };
+    let mut class_maps = Vec::with_capacity(images.len());
+    let mut instance_maps = Vec::new();
+    for (i, image) in images.iter().enumerate() {
+        let clock = Instant::now();
+        class_maps.push((map(i, image.camera, image.classes)?, image.confidence));
+        if let Some(instances) = image.instances {
+            instance_maps.push((map(i, image.camera, instances)?, image.confidence));
+        }
+        timings.mapping_secs.push(clock.elapsed().as_secs_f64());
+    }
+    Ok((class_maps, instance_maps))
 }

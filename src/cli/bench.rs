@@ -97,9 +97,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     }
 
     let clock = Instant::now();
-    let scene = load_scene(&dir, &SceneOverrides::default())?;
+    let mut scene = load_scene(&dir, &SceneOverrides::default())?;
     report.load_secs = clock.elapsed().as_secs_f64();
-    let Some(mut cloud) = scene.cloud.clone() else {
+    let gsd_m = scene.gsd_median().context("no camera sees the cloud")?;
+    let Some(mut cloud) = scene.cloud.take() else {
         bail!("{}: the benchmark scene has no cloud", dir.display());
     };
     report.points = cloud.len();
@@ -107,7 +108,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let masks = read_mask_dir(&dir.join("gt/masks"), &scene, &scene.labels)?;
     let images = super::propagate::masked_images(&scene, &masks, false);
     let mut params = PropagateParams::default();
-    params.growing.gsd_m = scene.gsd_median().context("no camera sees the cloud")? as f32;
+    params.growing.gsd_m = gsd_m as f32;
     let result = propagate(&mut cloud, &images, &scene.labels, &params, |_| {
         ControlFlow::Continue(())
     })?;

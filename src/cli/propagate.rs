@@ -78,12 +78,14 @@ pub struct PropagateArgs {
 /// Runs `ashlar propagate`.
 pub fn run(args: &PropagateArgs) -> anyhow::Result<()> {
     let clock = Instant::now();
-    let scene = args.scene.load()?;
+    let mut scene = args.scene.load()?;
     let labels = match &args.classes {
         Some(path) => read_label_set(path)?,
         None => scene.labels.clone(),
     };
-    let Some(mut cloud) = scene.cloud.clone() else {
+    let gsd_m = scene.gsd_median();
+    // Taken, not copied: the cloud is the largest thing in memory.
+    let Some(mut cloud) = scene.cloud.take() else {
         bail!(
             "{}: the scene has no point cloud (pass --cloud FILE)",
             scene.source.display()
@@ -97,9 +99,7 @@ pub fn run(args: &PropagateArgs) -> anyhow::Result<()> {
             args.masks.display()
         );
     }
-    let gsd_m = scene
-        .gsd_median()
-        .context("no camera sees the point cloud, so the GSD is unknown")?;
+    let gsd_m = gsd_m.context("no camera sees the point cloud, so the GSD is unknown")?;
     let load_secs = clock.elapsed().as_secs_f64();
 
     let params = params(args, gsd_m as f32);

@@ -16,14 +16,19 @@
 //!    unless the mask changes value within `border_erosion_px` of that pixel (edge bleed).
 //!
 //! The grid cell defaults to the median footprint in pixels, so a point touches about 2×2
-//! cells. Each labelled point becomes an [`Observation`] carrying what fusion weighs: the
+//! cells. The passes walk the points in whatever row order [`MappingPoints`] gives:
+//! [`crate::algo::propagate`] passes the spatial index's Morton order, so neighbouring
+//! rows land on neighbouring pixels and the depth grid and mask stay in cache (in a cloud
+//! stored in random order, as the demo's, almost every access would miss). Each labelled point becomes an [`Observation`] carrying what fusion weighs: the
 //! cosine between the normal and the viewing ray, and the resolution in pixels per metre.
 
+mod cone;
 mod depth;
 
 use rayon::prelude::*;
 
 use crate::model::{Camera, PointCloud};
+use cone::ViewCone;
 use depth::DepthGrid;
 
 /// A class mask: one class id per pixel, row-major (0 = unlabeled).
@@ -43,10 +48,40 @@ pub enum Spacing<'a> {
     /// One spacing for the whole cloud, m
     /// ([`crate::algo::spatial_index::SpatialIndex::mean_spacing`]).
     Uniform(f32),
-    /// One spacing per point in cloud order, m
+    /// One spacing per row of the [`MappingPoints`], m
     /// ([`crate::algo::spatial_index::SpatialIndex::local_spacing`]); clouds of varying
     /// density need it, or their sparse parts leak.
     PerPoint(&'a [f32]),
+}
+
+/// The points to map, in any row order.
+#[derive(Clone, Copy, Debug)]
+pub struct MappingPoints<'a> {
+    /// Local positions (the cloud's frame), one per row.
+    pub positions: &'a [[f32; 3]],
+    /// Unit normals per row, for the view angle fusion weighs.
+    pub normals: Option<&'a [[f32; 3]]>,
+    /// The cloud index of each row; `None` when row `i` is point `i`.
+    pub ids: Option<&'a [u32]>,
+    /// The cloud's origin (world = origin + local).
+    pub origin: nalgebra::Vector3<f64>,
+}
+
+impl<'a> MappingPoints<'a> {
+    /// A cloud's points in cloud order.
+    pub fn of_cloud(cloud: &'a PointCloud) -> Self {
+        Self {
+            positions: &cloud.positions,
+            normals: cloud.normals.as_deref(),
+            ids: None,
+            origin: cloud.origin,
+        }
+    }
+
+    /// The cloud index of row `row`.
+    fn id(&self, row: usize) -> u32 {
+        self.ids.map_or(row as u32, |ids| ids[row])
+    }
 }
 
 /// How to map one image.
@@ -101,7 +136,7 @@ pub struct MappingResult {
     pub visible: Vec<u64>,
     /// Number of visible points.
     pub visible_count: usize,
-    /// Visible points on a labelled mask pixel, ascending point index.
+    /// Visible points on a labelled mask pixel, in row order.
     pub observations: Vec<Observation>,
     /// Depth-grid cell used, pixels.
     pub grid_cell_px: u32,
@@ -134,13 +169,28 @@ pub enum MappingError {
     EmptyCamera,
 }
 
-/// Points processed per parallel task (a multiple of 64, so bitset words do not straddle).
+/// Points processed per parallel task.
 const CHUNK: usize = 1 << 14;
 
-/// Projects `mask` (taken by `camera`) onto `cloud`; masks of another size than the
-/// camera's image are scaled to it.
+/// Consecutive rows culled together when their bounding box is outside the view cone
+/// (in Morton order such a block is a small patch of surface).
+const CULL_BLOCK: usize = 256;
+
+/// Projects `mask` (taken by `camera`) onto `cloud`, walking it in cloud order; masks of
+/// another size than the camera's image are scaled to it.
 pub fn map_image(
     cloud: &PointCloud,
+    camera: &Camera,
+    mask: &ClassMask,
+    params: &MappingParams<'_>,
+) -> Result<MappingResult, MappingError> {
+    map_points(&MappingPoints::of_cloud(cloud), camera, mask, params)
+}
+
+/// Projects `mask` (taken by `camera`) onto `points` in their row order; the result
+/// names points by cloud index.
+pub fn map_points(
+    points: &MappingPoints<'_>,
     camera: &Camera,
     mask: &ClassMask,
     params: &MappingParams<'_>,
@@ -158,7 +208,8 @@ pub fn map_image(
     if camera.width == 0 || camera.height == 0 {
         return Err(MappingError::EmptyCamera);
     }
-    let view = LocalView::new(cloud, camera);
+    let view = LocalView::new(&points.origin, camera);
+    let count = points.positions.len();
     let scale = params.splat_scale.max(0.0);
     let footprint_m = |i: usize| {
         let spacing = match params.spacing {
@@ -169,22 +220,31 @@ pub fn map_image(
     };
 
     // Pass 1: project and splat.
-    let mut projected = vec![[0.0f32, 0.0, f32::NAN]; cloud.len()];
+    let mut projected = vec![[0.0f32, 0.0, f32::NAN]; count];
     let cell_px = params
         .grid_cell_px
-        .unwrap_or_else(|| median_footprint(&view, &cloud.positions, footprint_m))
+        .unwrap_or_else(|| median_footprint(&view, points.positions, footprint_m))
         .clamp(1, 64);
     let grid = DepthGrid::new(camera.width, camera.height, cell_px);
+    let cone = ViewCone::new(camera, &points.origin);
     projected
         .par_chunks_mut(CHUNK)
-        .zip(cloud.positions.par_chunks(CHUNK))
+        .zip(points.positions.par_chunks(CHUNK))
         .enumerate()
         .for_each(|(chunk, (out, positions))| {
-            for (j, (slot, p)) in out.iter_mut().zip(positions).enumerate() {
-                if let Some([u, v, range]) = view.project(*p) {
-                    *slot = [u, v, range];
-                    let footprint_px = view.focal_px * footprint_m(chunk * CHUNK + j) / range;
-                    grid.splat(u, v, range, footprint_px);
+            let blocks = out.chunks_mut(CULL_BLOCK).zip(positions.chunks(CULL_BLOCK));
+            for (block, (out, positions)) in blocks.enumerate() {
+                let (lo, hi) = bounds(positions);
+                if !cone.may_see(lo, hi) {
+                    continue;
+                }
+                let base = chunk * CHUNK + block * CULL_BLOCK;
+                for (j, (slot, p)) in out.iter_mut().zip(positions).enumerate() {
+                    if let Some([u, v, range]) = view.project(*p) {
+                        *slot = [u, v, range];
+                        let footprint_px = view.focal_px * footprint_m(base + j) / range;
+                        grid.splat(u, v, range, footprint_px);
+                    }
                 }
             }
         });
@@ -195,45 +255,59 @@ pub fn map_image(
         let cell_m = grid.cell_px() * range / view.focal_px;
         (params.depth_tolerance * (footprint_m(i) + cell_m)).max(params.min_depth_tolerance_m)
     };
-    let parts: Vec<(Vec<u64>, usize, Vec<Observation>)> = projected
+    let parts: Vec<(Vec<u32>, Vec<Observation>)> = projected
         .par_chunks(CHUNK)
         .enumerate()
-        .map(|(chunk, points)| {
+        .map(|(chunk, rows)| {
             let base = chunk * CHUNK;
-            let mut words = vec![0u64; points.len().div_ceil(64)];
-            let mut count = 0;
+            let mut visible = Vec::new();
             let mut observations = Vec::new();
-            for (j, &[u, v, range]) in points.iter().enumerate() {
-                let i = base + j;
-                let front = grid.front(u, v) + tolerance(i, range);
+            for (j, &[u, v, range]) in rows.iter().enumerate() {
+                let row = base + j;
+                let front = grid.front(u, v) + tolerance(row, range);
                 if range.is_nan() || front.is_nan() || range > front {
                     continue;
                 }
-                words[j / 64] |= 1 << (j % 64);
-                count += 1;
+                let point = points.id(row);
+                visible.push(point);
                 let class = labeller.class_at(u, v);
                 if class != 0 {
                     observations.push(Observation {
-                        point: i as u32,
+                        point,
                         class,
-                        view_cos: view.view_cos(cloud, i, range),
+                        view_cos: view.view_cos(points, row, range),
                         pixels_per_m: view.focal_px / range,
                     });
                 }
             }
-            (words, count, observations)
+            (visible, observations)
         })
         .collect();
     let mut result = MappingResult {
+        visible: vec![0; count.div_ceil(64)],
         grid_cell_px: cell_px,
         ..MappingResult::default()
     };
-    for (words, count, observations) in parts {
-        result.visible.extend(words);
-        result.visible_count += count;
+    for (visible, observations) in parts {
+        for i in visible {
+            result.visible[i as usize / 64] |= 1 << (i % 64);
+        }
         result.observations.extend(observations);
     }
+    result.visible_count = result.visible.iter().map(|w| w.count_ones() as usize).sum();
     Ok(result)
+}
+
+/// The bounding box of the finite `positions` (inverted when there are none).
+fn bounds(positions: &[[f32; 3]]) -> ([f32; 3], [f32; 3]) {
+    let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+    for p in positions {
+        for a in 0..3 {
+            lo[a] = lo[a].min(p[a]);
+            hi[a] = hi[a].max(p[a]);
+        }
+    }
+    (lo, hi)
 }
 
 /// The camera moved into the cloud's local frame.
@@ -244,10 +318,10 @@ struct LocalView {
 }
 
 impl LocalView {
-    fn new(cloud: &PointCloud, camera: &Camera) -> Self {
-        let center = camera.camera_from_world.center_in_world() - cloud.origin;
+    fn new(origin: &nalgebra::Vector3<f64>, camera: &Camera) -> Self {
+        let center = camera.camera_from_world.center_in_world() - origin;
         Self {
-            projector: camera.projector().with_origin(&cloud.origin),
+            projector: camera.projector().with_origin(origin),
             center: [center.x as f32, center.y as f32, center.z as f32],
             focal_px: camera.focal_px() as f32,
         }
@@ -259,12 +333,12 @@ impl LocalView {
         self.projector.project_local_f32(p)
     }
 
-    /// `|n · ray|` for point `i` at `range`, 1 without (valid) normals.
-    fn view_cos(&self, cloud: &PointCloud, i: usize, range: f32) -> f32 {
-        let Some(n) = cloud.normals.as_ref().and_then(|n| n.get(i)) else {
+    /// `|n · ray|` for row `row` at `range`, 1 without (valid) normals.
+    fn view_cos(&self, points: &MappingPoints, row: usize, range: f32) -> f32 {
+        let Some(n) = points.normals.and_then(|n| n.get(row)) else {
             return 1.0;
         };
-        let p = cloud.positions[i];
+        let p = points.positions[row];
         let dot: f32 = (0..3).map(|a| n[a] * (p[a] - self.center[a])).sum();
         let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt() * range;
         if len > 0.0 {

@@ -50,12 +50,31 @@ fn sparse_front_wall_hides_the_back_wall_through_its_gaps() {
         pixels: &pixels,
     };
     let index = SpatialIndex::build(&cloud.positions, &IndexParams::default());
-    let spacing = index.local_spacing(4);
+    let spacing_by_slot = index.local_spacing(4);
+    let spacing = index.to_cloud_order(&spacing_by_slot);
     let params = MappingParams {
         spacing: Spacing::PerPoint(&spacing),
         ..MappingParams::default()
     };
     let result = map_image(&cloud, &camera, &mask, &params).unwrap();
+
+    // Walking the points in the index's Morton order sees and labels the same points.
+    let by_slot = MappingPoints {
+        positions: index.sorted_positions(),
+        normals: None,
+        ids: Some(index.original()),
+        origin,
+    };
+    let slot_params = MappingParams {
+        spacing: Spacing::PerPoint(&spacing_by_slot),
+        ..params.clone()
+    };
+    let in_slot_order = map_points(&by_slot, &camera, &mask, &slot_params).unwrap();
+    assert_eq!(in_slot_order.visible, result.visible);
+    assert_eq!(in_slot_order.visible_count, result.visible_count);
+    let mut observations = in_slot_order.observations.clone();
+    observations.sort_by_key(|o| o.point);
+    assert_eq!(observations, result.observations);
 
     // The front wall spans pixels 300..700 (x/z·f + 500 with |x| ≤ 1, z = 5).
     let (mut front_seen, mut hidden_leaks, mut hidden, mut open_seen, mut open) = (0, 0, 0, 0, 0);

@@ -168,19 +168,18 @@ impl SpatialIndex {
         self.rank.par_iter().map(|&s| values[s as usize]).collect()
     }
 
-    /// Per-point local spacing in cloud order: the mean distance to the `k` nearest other
+    /// Per-point local spacing in slot order: the mean distance to the `k` nearest other
     /// points (0 where a point has no other point), for footprints that follow density.
     pub fn local_spacing(&self, k: usize) -> Vec<f32> {
         let k = k.max(1);
-        let by_slot = self.par_map_knn(k + 1, |slot, neighbours| {
+        self.par_map_knn(k + 1, |slot, neighbours| {
             let (sum, count) = neighbours
                 .iter()
                 .filter(|n| n.1 as usize != slot)
                 .take(k)
                 .fold((0.0f32, 0u32), |(s, c), n| (s + n.0.sqrt(), c + 1));
             if count == 0 { 0.0 } else { sum / count as f32 }
-        });
-        self.to_cloud_order(&by_slot)
+        })
     }
 
     /// The mean distance from a point to its nearest other point, over an evenly strided
