@@ -176,6 +176,7 @@ fn main() {
     let params = NormalParams {
         k: 16,
         orientation: Orientation::TowardsNearestCamera(&[center]),
+        spacing_k: 0,
     };
     let normals = time("normals (k = 16, oriented)", || {
         estimate_normals(&index, &params)

@@ -10,7 +10,7 @@
 
 use rayon::prelude::*;
 
-use super::spatial_index::SpatialIndex;
+use super::spatial_index::{SpatialIndex, spacing_of};
 
 /// Which way normals should face.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -33,6 +33,9 @@ pub struct NormalParams<'a> {
     pub k: usize,
     /// Sign convention.
     pub orientation: Orientation<'a>,
+    /// Also measure each point's local spacing over this many nearest other points, from
+    /// the same neighbourhoods (0 = do not); see [`SpatialIndex::local_spacing`].
+    pub spacing_k: usize,
 }
 
 impl Default for NormalParams<'_> {
@@ -40,6 +43,7 @@ impl Default for NormalParams<'_> {
         Self {
             k: 16,
             orientation: Orientation::Unoriented,
+            spacing_k: 0,
         }
     }
 }
@@ -51,28 +55,44 @@ pub struct NormalResult {
     pub normals: Vec<[f32; 3]>,
     /// Points whose neighbourhood had fewer than 3 points or was collinear.
     pub degenerate: usize,
+    /// Local spacing in slot order when [`NormalParams::spacing_k`] asked for it, else
+    /// empty.
+    pub spacing: Vec<f32>,
 }
 
 /// Estimates a normal for every point of `index`.
 pub fn estimate_normals(index: &SpatialIndex, params: &NormalParams) -> NormalResult {
     let k = params.k.max(3);
     let positions = index.sorted_positions();
-    let mut by_slot = index.par_map_knn(k, |_, neighbours| {
-        let mut points = [[0.0f32; 3]; 64];
-        let mut normal = [0.0f32; 3];
-        for chunk in neighbours.chunks(64).take(1) {
-            for (dst, n) in points.iter_mut().zip(chunk) {
+    let spacing_k = params.spacing_k;
+    let searched = if spacing_k > 0 {
+        k.max(spacing_k + 1)
+    } else {
+        k
+    };
+    let (mut by_slot, spacing): (Vec<[f32; 3]>, Vec<f32>) = index
+        .par_map_knn(searched, |slot, neighbours| {
+            let mut points = [[0.0f32; 3]; 64];
+            let nearest = &neighbours[..neighbours.len().min(k).min(64)];
+            for (dst, n) in points.iter_mut().zip(nearest) {
                 *dst = positions[n.1 as usize];
             }
-            normal = pca_normal(&points[..chunk.len()]).unwrap_or([0.0; 3]);
-        }
-        normal
-    });
+            let normal = pca_normal(&points[..nearest.len()]).unwrap_or([0.0; 3]);
+            let spacing = if spacing_k > 0 {
+                spacing_of(slot, neighbours, spacing_k)
+            } else {
+                0.0
+            };
+            (normal, spacing)
+        })
+        .into_par_iter()
+        .unzip();
     orient(index, &mut by_slot, params.orientation);
     let degenerate = by_slot.par_iter().filter(|n| **n == [0.0; 3]).count();
     NormalResult {
         normals: index.to_cloud_order(&by_slot),
         degenerate,
+        spacing: if spacing_k > 0 { spacing } else { Vec::new() },
     }
 }
 
@@ -297,6 +317,20 @@ mod tests {
             },
         );
         assert!(away.normals.iter().all(|m| angle_deg(*m, n) > 179.9));
+        assert!(away.spacing.is_empty(), "spacing only when asked");
+
+        // Spacing from the same neighbourhoods equals the index's own k-NN spacing, and the
+        // normals do not change.
+        let with_spacing = estimate_normals(
+            &index,
+            &NormalParams {
+                orientation: Orientation::TowardsPoint(viewpoint),
+                spacing_k: 4,
+                ..NormalParams::default()
+            },
+        );
+        assert_eq!(with_spacing.spacing, index.local_spacing(4));
+        assert_eq!(with_spacing.normals, result.normals);
     }
 
     #[test]

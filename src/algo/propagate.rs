@@ -16,7 +16,7 @@ use super::projection::{
     ClassMask, MappingParams, MappingPoints, MappingResult, Spacing, map_points,
 };
 use super::spatial_index::{IndexParams, SpatialIndex};
-use super::summary::{PropagationSummary, summarize};
+use super::summary::{PropagationSummary, count_classes, summarize};
 use crate::model::{Camera, LabelImage, LabelSet, PointCloud};
 
 /// One labelled photo: its camera and masks.
@@ -85,7 +85,7 @@ pub struct PropagateTimings {
     pub index_secs: f64,
     /// Estimating normals (0 when the cloud had them).
     pub normals_secs: f64,
-    /// Local point spacing for the splat footprints.
+    /// Local point spacing for the splat footprints (0 when it came with the normals).
     pub spacing_secs: f64,
     /// Mapping + depth buffer, per image.
     pub mapping_secs: Vec<f64>,
@@ -145,6 +145,7 @@ pub fn propagate(
     timings.index_secs = clock.elapsed().as_secs_f64();
 
     let estimated_normals = cloud.normals.is_none();
+    let mut spacing = None;
     if estimated_normals {
         let clock = Instant::now();
         let centres: Vec<[f32; 3]> = images
@@ -164,37 +165,28 @@ pub fn propagate(
             &NormalParams {
                 k: params.normal_k,
                 orientation,
+                spacing_k: SPACING_K,
             },
         );
         cloud.normals = Some(result.normals);
+        spacing = Some(result.spacing);
         timings.normals_secs = clock.elapsed().as_secs_f64();
     }
+    let spacing = spacing.unwrap_or_else(|| {
+        let clock = Instant::now();
+        let spacing = index.local_spacing(SPACING_K);
+        timings.spacing_secs = clock.elapsed().as_secs_f64();
+        spacing
+    });
 
-    let (class_maps, instance_maps) = map_images(cloud, &index, images, params, &mut timings)?;
+    let (class_maps, instance_maps) =
+        map_images(cloud, &index, spacing, images, params, &mut timings)?;
 
     let clock = Instant::now();
-    let point_count = cloud.len();
-    let fuse = |maps: &[(MappingResult, f32)]| {
-        let views: Vec<ViewInput<'_>> = maps
-            .iter()
-            .map(|(mapping, confidence)| ViewInput {
-                mapping,
-                confidence: *confidence,
-            })
-            .collect();
-        fuse_views(point_count, &views, &params.fusion)
-    };
-    let fused = fuse(&class_maps);
-    let projected = apply_fusion(&fused, &mut cloud.labels, false);
-    if !instance_maps.is_empty() {
-        let instances = fuse(&instance_maps);
-        for p in &instances.provenance {
-            let i = p.point as usize;
-            cloud.labels.instance[i] = u32::from(instances.class[i]);
-        }
-    }
+    let projected = fuse_into_labels(cloud, &class_maps, &instance_maps, &params.fusion);
+    drop((class_maps, instance_maps));
     timings.fusion_secs = clock.elapsed().as_secs_f64();
-    let projected_classes = cloud.labels.class.clone();
+    let projected_counts = count_classes(&cloud.labels.class);
 
     let mut outliers = 0;
     let eligible = params.outliers.as_ref().map(|outlier_params| {
@@ -221,7 +213,11 @@ pub fn propagate(
         Some(result)
     };
     Ok(PropagateReport {
-        summary: summarize(&projected_classes, &cloud.labels.class, label_set),
+        summary: summarize(
+            &projected_counts,
+            &count_classes(&cloud.labels.class),
+            label_set,
+        ),
         projected,
         growing,
         estimated_normals,
@@ -229,6 +225,39 @@ pub fn propagate(
         timings,
     })
 }
+
+/// Fuses the class maps into the cloud's labels (and the instance maps into its instance
+/// ids); the number of points labelled. The fusion tables are dropped on return.
+fn fuse_into_labels(
+    cloud: &mut PointCloud,
+    class_maps: &[(MappingResult, f32)],
+    instance_maps: &[(MappingResult, f32)],
+    params: &FusionParams,
+) -> usize {
+    let point_count = cloud.len();
+    let fuse = |maps: &[(MappingResult, f32)]| {
+        let views: Vec<ViewInput<'_>> = maps
+            .iter()
+            .map(|(mapping, confidence)| ViewInput {
+                mapping,
+                confidence: *confidence,
+            })
+            .collect();
+        fuse_views(point_count, &views, params)
+    };
+    let projected = apply_fusion(&fuse(class_maps), &mut cloud.labels, false);
+    if !instance_maps.is_empty() {
+        let instances = fuse(instance_maps);
+        for p in &instances.provenance {
+            let i = p.point as usize;
+            cloud.labels.instance[i] = u32::from(instances.class[i]);
+        }
+    }
+    projected
+}
+
+/// Neighbours the local spacing (splat footprints) averages over.
+const SPACING_K: usize = 4;
 
 /// One mapping per image, with the image's mask confidence.
 type ImageMaps = Vec<(MappingResult, f32)>;
@@ -239,13 +268,11 @@ type ImageMaps = Vec<(MappingResult, f32)>;
 fn map_images(
     cloud: &PointCloud,
     index: &SpatialIndex,
+    spacing: Vec<f32>,
     images: &[MaskedImage<'_>],
     params: &PropagateParams,
     timings: &mut PropagateTimings,
 ) -> Result<(ImageMaps, ImageMaps), PropagateError> {
-    let clock = Instant::now();
-    let spacing = index.local_spacing(4);
-    timings.spacing_secs = clock.elapsed().as_secs_f64();
     // Mapping walks the points in the index's Morton order (see `projection`).
     let slot_normals = cloud.normals.as_deref().map(|n| index.to_slot_order(n));
     let points = MappingPoints {

@@ -31,25 +31,29 @@ pub struct PropagationSummary {
     pub rows: Vec<ClassSummary>,
 }
 
-/// Counts classes in the labels after projection and after growing (same cloud).
-pub fn summarize(projected: &[u16], grown: &[u16], label_set: &LabelSet) -> PropagationSummary {
-    let mut before = vec![0usize; usize::from(u16::MAX) + 1];
-    let mut after = vec![0usize; usize::from(u16::MAX) + 1];
-    for &c in projected {
-        before[usize::from(c)] += 1;
+/// Points per class id (`counts[id]`), so the labels after projection need not be kept
+/// while growth runs.
+pub fn count_classes(classes: &[u16]) -> Vec<usize> {
+    let mut counts = vec![0usize; usize::from(u16::MAX) + 1];
+    for &c in classes {
+        counts[usize::from(c)] += 1;
     }
-    for &c in grown {
-        after[usize::from(c)] += 1;
-    }
+    counts
+}
+
+/// The table from the class counts after projection and after growing (same cloud,
+/// [`count_classes`]).
+pub fn summarize(before: &[usize], after: &[usize], label_set: &LabelSet) -> PropagationSummary {
+    let count = |counts: &[usize], class: u16| counts.get(usize::from(class)).copied().unwrap_or(0);
     let rows = (1..=u16::MAX)
-        .filter(|&c| before[usize::from(c)] > 0 || after[usize::from(c)] > 0)
+        .filter(|&c| count(before, c) > 0 || count(after, c) > 0)
         .map(|class| ClassSummary {
             class,
             name: label_set
                 .get(class)
                 .map_or_else(|| format!("class {class}"), |c| c.name.clone()),
-            from_images: before[usize::from(class)],
-            after_growing: after[usize::from(class)],
+            from_images: count(before, class),
+            after_growing: count(after, class),
         })
         .collect();
     PropagationSummary { rows }
@@ -100,7 +104,11 @@ mod tests {
     fn counts_and_csv_match_the_labels() {
         let projected = [0, LICHEN, LICHEN, 0, VEGETATION, 0, 0, 0];
         let grown = [LICHEN, LICHEN, LICHEN, 0, VEGETATION, VEGETATION, 0, 300];
-        let summary = summarize(&projected, &grown, &LabelSet::heritage_default());
+        let summary = summarize(
+            &count_classes(&projected),
+            &count_classes(&grown),
+            &LabelSet::heritage_default(),
+        );
         let rows: Vec<(u16, &str, usize, usize)> = summary
             .rows
             .iter()

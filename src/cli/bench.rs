@@ -49,7 +49,7 @@ pub struct BenchReport {
     pub index_secs: f64,
     /// PCA normals, k = 16, oriented towards the cameras.
     pub normals_secs: f64,
-    /// Local spacing for the splat footprints.
+    /// Local spacing for the splat footprints (0: measured with the normals).
     pub spacing_secs: f64,
     /// Mapping + depth buffer, per image.
     pub mapping_secs_per_image: Vec<f64>,
@@ -165,7 +165,9 @@ fn table(r: &BenchReport) -> String {
     out += &format!("load                {:8.3} s\n", r.load_secs);
     out += &format!("index               {:8.3} s\n", r.index_secs);
     out += &format!("normals (k=16)      {:8.3} s\n", r.normals_secs);
-    out += &format!("spacing             {:8.3} s\n", r.spacing_secs);
+    if r.spacing_secs > 0.0 {
+        out += &format!("spacing             {:8.3} s\n", r.spacing_secs);
+    }
     out += &format!("mapping+depth       {mapping} s per image\n");
     out += &format!("fusion              {:8.3} s\n", r.fusion_secs);
     out += &format!(

@@ -227,7 +227,9 @@ fn timings_table(report: &PropagateReport, load_secs: f64, write_secs: f64) -> S
     if report.estimated_normals {
         out += &format!("normals     {:8.3} s\n", t.normals_secs);
     }
-    out += &format!("spacing     {:8.3} s\n", t.spacing_secs);
+    if t.spacing_secs > 0.0 {
+        out += &format!("spacing     {:8.3} s\n", t.spacing_secs);
+    }
     out += &format!("mapping     {mapping:8.3} s ({per_image:.3} s per image)\n");
     out += &format!("fusion      {:8.3} s\n", t.fusion_secs);
     if report.outliers > 0 || t.outliers_secs > 0.0 {

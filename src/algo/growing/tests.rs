@@ -436,9 +436,9 @@ fn reference_waves(scene: &Scene, seeds: &[u16], params: &GrowingParams) -> Vec<
     let add = |sums: &mut Vec<(f64, [f64; 3], [f64; 3])>, i: usize, c: u16| {
         let s = &mut sums[slot(c)];
         s.0 += 1.0;
-        for a in 0..3 {
-            s.1[a] += f64::from(lab[i][a]);
-            s.2[a] += f64::from(scene.normals[i][a]);
+        for (a, (l, n)) in lab[i].iter().zip(scene.normals[i]).enumerate() {
+            s.1[a] += f64::from(*l);
+            s.2[a] += f64::from(n);
         }
     };
     let mut frontier: Vec<usize> = (0..n).filter(|&i| class[i] != 0).collect();

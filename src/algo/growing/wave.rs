@@ -344,7 +344,7 @@ impl State {
         if scratch.block.is_empty() {
             return Vec::new();
         }
-        scratch.block.sort_by_key(|m| m.class);
+        scratch.block.sort_unstable_by_key(|m| m.class);
 
         let mut joined = Vec::new();
         for id in open_cells() {

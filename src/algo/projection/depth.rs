@@ -27,6 +27,8 @@ pub struct DepthGrid {
     width: usize,
     height: usize,
     cell_px: f32,
+    /// `1 / cell_px`: splats multiply instead of dividing.
+    per_px: f32,
 }
 
 impl DepthGrid {
@@ -44,6 +46,7 @@ impl DepthGrid {
             width,
             height,
             cell_px: cell as f32,
+            per_px: 1.0 / cell as f32,
         }
     }
 
@@ -55,9 +58,9 @@ impl DepthGrid {
     /// The cell range `[lo, hi]` along one axis covered by `[c − half, c + half]` px.
     #[inline]
     fn span(&self, c: f32, half: f32, len: usize) -> (usize, usize) {
-        let center = floor(c / self.cell_px);
-        let lo = floor((c - half) / self.cell_px).max(center - MAX_SPLAT_CELLS);
-        let hi = floor((c + half) / self.cell_px).min(center + MAX_SPLAT_CELLS);
+        let center = floor(c * self.per_px);
+        let lo = floor((c - half) * self.per_px).max(center - MAX_SPLAT_CELLS);
+        let hi = floor((c + half) * self.per_px).min(center + MAX_SPLAT_CELLS);
         let last = len as i64 - 1;
         (lo.clamp(0, last) as usize, hi.clamp(0, last) as usize)
     }
@@ -80,8 +83,8 @@ impl DepthGrid {
 
     /// The front range of the cell holding pixel `(u, v)`.
     pub fn front(&self, u: f32, v: f32) -> f32 {
-        let x = ((u / self.cell_px) as usize).min(self.width - 1);
-        let y = ((v / self.cell_px) as usize).min(self.height - 1);
+        let x = ((u * self.per_px) as usize).min(self.width - 1);
+        let y = ((v * self.per_px) as usize).min(self.height - 1);
         f32::from_bits(self.cells[y * self.width + x].load(Ordering::Relaxed))
     }
 }

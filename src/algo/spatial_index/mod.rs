@@ -172,14 +172,7 @@ impl SpatialIndex {
     /// points (0 where a point has no other point), for footprints that follow density.
     pub fn local_spacing(&self, k: usize) -> Vec<f32> {
         let k = k.max(1);
-        self.par_map_knn(k + 1, |slot, neighbours| {
-            let (sum, count) = neighbours
-                .iter()
-                .filter(|n| n.1 as usize != slot)
-                .take(k)
-                .fold((0.0f32, 0u32), |(s, c), n| (s + n.0.sqrt(), c + 1));
-            if count == 0 { 0.0 } else { sum / count as f32 }
-        })
+        self.par_map_knn(k + 1, |slot, neighbours| spacing_of(slot, neighbours, k))
     }
 
     /// The mean distance from a point to its nearest other point, over an evenly strided
@@ -202,6 +195,18 @@ impl SpatialIndex {
             .sum();
         (sum / slots.len() as f64) as f32
     }
+}
+
+/// The mean distance from `slot` to the first `k` of its ascending `neighbours` other than
+/// itself (0 when there are none): [`SpatialIndex::local_spacing`], also taken from the
+/// neighbourhoods normals are estimated from.
+pub(crate) fn spacing_of(slot: usize, neighbours: &[query::SlotNeighbor], k: usize) -> f32 {
+    let (sum, count) = neighbours
+        .iter()
+        .filter(|n| n.1 as usize != slot)
+        .take(k)
+        .fold((0.0f32, 0u32), |(s, c), n| (s + n.0.sqrt(), c + 1));
+    if count == 0 { 0.0 } else { sum / count as f32 }
 }
 
 /// Bounds of the finite positions.
