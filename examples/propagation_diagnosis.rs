@@ -145,7 +145,7 @@ fn main() -> anyhow::Result<()> {
     // Projection outcome per point.
     let n = cloud.len();
     let index = SpatialIndex::build(&cloud.positions, &IndexParams::default());
-    let spacing = index.to_cloud_order(&index.local_spacing(4));
+    let spacing = index.to_cloud_order(&index.local_spacing_by_slot(4));
     let mapping = MappingParams {
         spacing: Spacing::PerPoint(&spacing),
         splat_scale: params.splat_scale,

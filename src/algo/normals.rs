@@ -34,7 +34,7 @@ pub struct NormalParams<'a> {
     /// Sign convention.
     pub orientation: Orientation<'a>,
     /// Also measure each point's local spacing over this many nearest other points, from
-    /// the same neighbourhoods (0 = do not); see [`SpatialIndex::local_spacing`].
+    /// the same neighbourhoods (0 = do not); see [`SpatialIndex::local_spacing_by_slot`].
     pub spacing_k: usize,
 }
 
@@ -329,7 +329,7 @@ mod tests {
                 ..NormalParams::default()
             },
         );
-        assert_eq!(with_spacing.spacing, index.local_spacing(4));
+        assert_eq!(with_spacing.spacing, index.local_spacing_by_slot(4));
         assert_eq!(with_spacing.normals, result.normals);
     }
 

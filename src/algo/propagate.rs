@@ -174,7 +174,7 @@ pub fn propagate(
     }
     let spacing = spacing.unwrap_or_else(|| {
         let clock = Instant::now();
-        let spacing = index.local_spacing(SPACING_K);
+        let spacing = index.local_spacing_by_slot(SPACING_K);
         timings.spacing_secs = clock.elapsed().as_secs_f64();
         spacing
     });

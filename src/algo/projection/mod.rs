@@ -49,7 +49,7 @@ pub enum Spacing<'a> {
     /// ([`crate::algo::spatial_index::SpatialIndex::mean_spacing`]).
     Uniform(f32),
     /// One spacing per row of the [`MappingPoints`], m
-    /// ([`crate::algo::spatial_index::SpatialIndex::local_spacing`]); clouds of varying
+    /// ([`crate::algo::spatial_index::SpatialIndex::local_spacing_by_slot`]); clouds of varying
     /// density need it, or their sparse parts leak.
     PerPoint(&'a [f32]),
 }

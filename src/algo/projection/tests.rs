@@ -50,7 +50,7 @@ fn sparse_front_wall_hides_the_back_wall_through_its_gaps() {
         pixels: &pixels,
     };
     let index = SpatialIndex::build(&cloud.positions, &IndexParams::default());
-    let spacing_by_slot = index.local_spacing(4);
+    let spacing_by_slot = index.local_spacing_by_slot(4);
     let spacing = index.to_cloud_order(&spacing_by_slot);
     let params = MappingParams {
         spacing: Spacing::PerPoint(&spacing),

@@ -170,7 +170,7 @@ impl SpatialIndex {
 
     /// Per-point local spacing in slot order: the mean distance to the `k` nearest other
     /// points (0 where a point has no other point), for footprints that follow density.
-    pub fn local_spacing(&self, k: usize) -> Vec<f32> {
+    pub fn local_spacing_by_slot(&self, k: usize) -> Vec<f32> {
         let k = k.max(1);
         self.par_map_knn(k + 1, |slot, neighbours| spacing_of(slot, neighbours, k))
     }
@@ -198,7 +198,7 @@ impl SpatialIndex {
 }
 
 /// The mean distance from `slot` to the first `k` of its ascending `neighbours` other than
-/// itself (0 when there are none): [`SpatialIndex::local_spacing`], also taken from the
+/// itself (0 when there are none): [`SpatialIndex::local_spacing_by_slot`], also taken from the
 /// neighbourhoods normals are estimated from.
 pub(crate) fn spacing_of(slot: usize, neighbours: &[query::SlotNeighbor], k: usize) -> f32 {
     let (sum, count) = neighbours
