@@ -11,7 +11,7 @@ use std::ops::ControlFlow;
 use std::time::Instant;
 
 use ashlar::algo::fusion::{FusionParams, ViewInput, apply_fusion, fuse_views};
-use ashlar::algo::growing::{GrowingInput, GrowingParams, grow_regions};
+use ashlar::algo::growing::{GrowingInput, GrowingParams, Normals, grow_regions};
 use ashlar::algo::normals::{NormalParams, Orientation, estimate_normals};
 use ashlar::algo::outliers::{OutlierParams, remove_statistical_outliers};
 use ashlar::algo::projection::{ClassMask, MappingParams, Spacing, map_image};
@@ -237,7 +237,7 @@ fn main() {
         return;
     };
     let input = GrowingInput {
-        normals,
+        normals: Normals::CloudOrder(normals),
         colors: cloud.colors.as_deref(),
         eligible: Some(&outliers.inlier),
     };

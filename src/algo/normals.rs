@@ -51,7 +51,8 @@ impl Default for NormalParams<'_> {
 /// Estimated normals.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct NormalResult {
-    /// Unit normals in cloud order; `[0, 0, 0]` where the neighbourhood is degenerate.
+    /// Unit normals, in cloud order from [`estimate_normals`] and in slot order from
+    /// [`estimate_normals_by_slot`]; `[0, 0, 0]` where the neighbourhood is degenerate.
     pub normals: Vec<[f32; 3]>,
     /// Points whose neighbourhood had fewer than 3 points or was collinear.
     pub degenerate: usize,
@@ -60,8 +61,18 @@ pub struct NormalResult {
     pub spacing: Vec<f32>,
 }
 
-/// Estimates a normal for every point of `index`.
+/// Estimates a normal for every point of `index`, in cloud order.
 pub fn estimate_normals(index: &SpatialIndex, params: &NormalParams) -> NormalResult {
+    let by_slot = estimate_normals_by_slot(index, params);
+    NormalResult {
+        normals: index.to_cloud_order(&by_slot.normals),
+        ..by_slot
+    }
+}
+
+/// [`estimate_normals`] in the index's slot order, for callers that go on in slot order
+/// (propagation maps and grows with them before they return to cloud order).
+pub fn estimate_normals_by_slot(index: &SpatialIndex, params: &NormalParams) -> NormalResult {
     let k = params.k.max(3);
     let positions = index.sorted_positions();
     let spacing_k = params.spacing_k;
@@ -90,7 +101,7 @@ pub fn estimate_normals(index: &SpatialIndex, params: &NormalParams) -> NormalRe
     orient(index, &mut by_slot, params.orientation);
     let degenerate = by_slot.par_iter().filter(|n| **n == [0.0; 3]).count();
     NormalResult {
-        normals: index.to_cloud_order(&by_slot),
+        normals: by_slot,
         degenerate,
         spacing: if spacing_k > 0 { spacing } else { Vec::new() },
     }

@@ -9,8 +9,10 @@ use std::ops::ControlFlow;
 use std::time::Instant;
 
 use super::fusion::{FusionParams, ViewInput, apply_fusion, fuse_views};
-use super::growing::{GrowingInput, GrowingParams, GrowingResult, WaveProgress, grow_regions};
-use super::normals::{NormalParams, Orientation, estimate_normals};
+use super::growing::{
+    GrowingInput, GrowingParams, GrowingResult, Normals, WaveProgress, grow_regions,
+};
+use super::normals::{NormalParams, Orientation, estimate_normals_by_slot};
 use super::outliers::{OutlierParams, remove_statistical_outliers};
 use super::projection::{
     ClassMask, MappingParams, MappingPoints, MappingResult, Spacing, map_points,
@@ -139,48 +141,86 @@ pub fn propagate(
     params: &PropagateParams,
     progress: impl FnMut(&WaveProgress) -> ControlFlow<()>,
 ) -> Result<PropagateReport, PropagateError> {
-    let mut timings = PropagateTimings::default();
     let clock = Instant::now();
-    let index = SpatialIndex::build(&cloud.positions, &IndexParams::default());
-    timings.index_secs = clock.elapsed().as_secs_f64();
-
-    let estimated_normals = cloud.normals.is_none();
-    let mut spacing = None;
-    if estimated_normals {
-        let clock = Instant::now();
-        let centres: Vec<[f32; 3]> = images
-            .iter()
-            .map(|i| {
-                let c = i.camera.center_in_world() - cloud.origin;
-                [c.x as f32, c.y as f32, c.z as f32]
-            })
-            .collect();
-        let orientation = if centres.is_empty() {
-            Orientation::Unoriented
-        } else {
-            Orientation::TowardsNearestCamera(&centres)
-        };
-        let result = estimate_normals(
-            &index,
-            &NormalParams {
-                k: params.normal_k,
-                orientation,
-                spacing_k: SPACING_K,
-            },
-        );
-        cloud.normals = Some(result.normals);
-        spacing = Some(result.spacing);
-        timings.normals_secs = clock.elapsed().as_secs_f64();
+    // While propagation runs, the index holds the only copy of the positions (in slot
+    // order: 12 B/point less at the peak); the cloud gets them back, bit for bit, on every
+    // return. Clouds beyond the index's 2³² points keep their own.
+    let lend = cloud.len() <= u32::MAX as usize;
+    let index = if lend {
+        let positions = std::mem::take(&mut cloud.positions);
+        SpatialIndex::build(&positions, &IndexParams::default())
+    } else {
+        SpatialIndex::build(&cloud.positions, &IndexParams::default())
+    };
+    let timings = PropagateTimings {
+        index_secs: clock.elapsed().as_secs_f64(),
+        ..PropagateTimings::default()
+    };
+    let result = propagate_indexed(cloud, &index, images, label_set, params, timings, progress);
+    if lend {
+        cloud.positions = index.to_cloud_order(index.sorted_positions());
     }
-    let spacing = spacing.unwrap_or_else(|| {
-        let clock = Instant::now();
-        let spacing = index.local_spacing_by_slot(SPACING_K);
-        timings.spacing_secs = clock.elapsed().as_secs_f64();
-        spacing
-    });
+    result
+}
 
-    let (class_maps, instance_maps) =
-        map_images(cloud, &index, spacing, images, params, &mut timings)?;
+/// [`propagate`] over a built index (the cloud's positions may be lent to it: this never
+/// reads them).
+fn propagate_indexed(
+    cloud: &mut PointCloud,
+    index: &SpatialIndex,
+    images: &[MaskedImage<'_>],
+    label_set: &LabelSet,
+    params: &PropagateParams,
+    mut timings: PropagateTimings,
+    progress: impl FnMut(&WaveProgress) -> ControlFlow<()>,
+) -> Result<PropagateReport, PropagateError> {
+    // Mapping and growth read the normals in the index's slot order; estimated ones stay
+    // in that order until growth is done, so the cloud-order copy never sits beside them.
+    let estimated_normals = cloud.normals.is_none();
+    let (slot_normals, spacing) = match cloud.normals.as_deref() {
+        Some(normals) => {
+            let slot_normals = index.to_slot_order(normals);
+            let clock = Instant::now();
+            let spacing = index.local_spacing_by_slot(SPACING_K);
+            timings.spacing_secs = clock.elapsed().as_secs_f64();
+            (slot_normals, spacing)
+        }
+        None => {
+            let clock = Instant::now();
+            let centres: Vec<[f32; 3]> = images
+                .iter()
+                .map(|i| {
+                    let c = i.camera.center_in_world() - cloud.origin;
+                    [c.x as f32, c.y as f32, c.z as f32]
+                })
+                .collect();
+            let orientation = if centres.is_empty() {
+                Orientation::Unoriented
+            } else {
+                Orientation::TowardsNearestCamera(&centres)
+            };
+            let result = estimate_normals_by_slot(
+                index,
+                &NormalParams {
+                    k: params.normal_k,
+                    orientation,
+                    spacing_k: SPACING_K,
+                },
+            );
+            timings.normals_secs = clock.elapsed().as_secs_f64();
+            (result.normals, result.spacing)
+        }
+    };
+
+    let (class_maps, instance_maps) = map_images(
+        cloud,
+        index,
+        spacing,
+        &slot_normals,
+        images,
+        params,
+        &mut timings,
+    )?;
 
     let clock = Instant::now();
     let projected = fuse_into_labels(cloud, &class_maps, &instance_maps, &params.fusion);
@@ -191,7 +231,7 @@ pub fn propagate(
     let mut outliers = 0;
     let eligible = params.outliers.as_ref().map(|outlier_params| {
         let clock = Instant::now();
-        let result = remove_statistical_outliers(&index, outlier_params);
+        let result = remove_statistical_outliers(index, outlier_params);
         outliers = result.removed;
         timings.outliers_secs = clock.elapsed().as_secs_f64();
         result.inlier
@@ -201,17 +241,21 @@ pub fn propagate(
         None
     } else {
         let clock = Instant::now();
-        let normals = cloud.normals.as_deref().unwrap_or_default();
         let input = GrowingInput {
-            normals,
+            normals: Normals::SlotOrder(&slot_normals),
             colors: cloud.colors.as_deref(),
             eligible: eligible.as_deref(),
         };
-        let result = grow_regions(&index, &input, &mut cloud.labels, &params.growing, progress)
+        let result = grow_regions(index, &input, &mut cloud.labels, &params.growing, progress)
             .map_err(|e| PropagateError::Growing(e.to_string()))?;
         timings.growing_secs = clock.elapsed().as_secs_f64();
         Some(result)
     };
+    if estimated_normals {
+        let clock = Instant::now();
+        cloud.normals = Some(index.to_cloud_order(&slot_normals));
+        timings.normals_secs += clock.elapsed().as_secs_f64();
+    }
     Ok(PropagateReport {
         summary: summarize(
             &projected_counts,
@@ -234,7 +278,7 @@ fn fuse_into_labels(
     instance_maps: &[(MappingResult, f32)],
     params: &FusionParams,
 ) -> usize {
-    let point_count = cloud.len();
+    let point_count = cloud.labels.class.len();
     let fuse = |maps: &[(MappingResult, f32)]| {
         let views: Vec<ViewInput<'_>> = maps
             .iter()
@@ -263,21 +307,21 @@ const SPACING_K: usize = 4;
 type ImageMaps = Vec<(MappingResult, f32)>;
 
 /// Maps every image's class masks (and instance masks, where given) onto the cloud,
-/// walking it in the index's Morton order. The spacing and the slot-ordered normals this
-/// needs are dropped on return, before growth allocates its state.
+/// walking it in the index's Morton order. The spacing it needs is dropped on return,
+/// before growth allocates its state.
 fn map_images(
     cloud: &PointCloud,
     index: &SpatialIndex,
     spacing: Vec<f32>,
+    slot_normals: &[[f32; 3]],
     images: &[MaskedImage<'_>],
     params: &PropagateParams,
     timings: &mut PropagateTimings,
 ) -> Result<(ImageMaps, ImageMaps), PropagateError> {
     // Mapping walks the points in the index's Morton order (see `projection`).
-    let slot_normals = cloud.normals.as_deref().map(|n| index.to_slot_order(n));
     let points = MappingPoints {
         positions: index.sorted_positions(),
-        normals: slot_normals.as_deref(),
+        normals: Some(slot_normals),
         ids: Some(index.original()),
         origin: cloud.origin,
     };
@@ -313,4 +357,103 @@ fn map_images(
         timings.mapping_secs.push(clock.elapsed().as_secs_f64());
     }
     Ok((class_maps, instance_maps))
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::{Matrix3, Vector3};
+
+    use super::*;
+    use crate::algo::test_support::{Rng, jittered_plane};
+    use crate::model::camera::test_support::pinhole;
+    use crate::model::{PointLabels, Pose};
+
+    /// A 2 × 2 m wall 5 m in front of a 500 px camera at a UTM-sized origin.
+    fn wall() -> (PointCloud, Camera) {
+        let origin = Vector3::new(512_345.0, 4_401_234.0, 321.0);
+        let positions: Vec<[f32; 3]> = jittered_plane(2.0, 2.0, 5.0, 0.01, &mut Rng::new(3))
+            .into_iter()
+            .map(|p| [p[0] - 1.0, p[1] - 1.0, p[2]])
+            .collect();
+        let len = positions.len();
+        let cloud = PointCloud {
+            origin,
+            positions,
+            colors: Some(vec![[120, 110, 100]; len]),
+            labels: PointLabels::unlabeled(len),
+            ..PointCloud::default()
+        };
+        let pose = Pose {
+            rotation: Matrix3::identity(),
+            translation: -origin,
+        };
+        (cloud, pinhole((500, 500), 1000.0, [250.0, 250.0], pose))
+    }
+
+    /// The index borrows the positions while propagating: they come back bit for bit, on
+    /// success and on error, and the estimated normals face the camera.
+    #[test]
+    fn the_cloud_gets_its_positions_back_and_its_normals() {
+        let (mut cloud, camera) = wall();
+        let before = cloud.positions.clone();
+        // The mask labels the image's left half (x < 0 on the wall) as class 2.
+        let mask = LabelImage {
+            width: 500,
+            height: 500,
+            values: (0..500 * 500)
+                .map(|i| if i % 500 < 250 { 2 } else { 0 })
+                .collect(),
+        };
+        let image = MaskedImage {
+            camera: &camera,
+            classes: &mask,
+            instances: None,
+            confidence: 1.0,
+        };
+        let labels = LabelSet::heritage_default();
+        let report = propagate(
+            &mut cloud,
+            &[image],
+            &labels,
+            &PropagateParams::default(),
+            |_| ControlFlow::Continue(()),
+        )
+        .unwrap();
+        assert_eq!(cloud.positions, before);
+        let normals = cloud.normals.as_ref().expect("normals were estimated");
+        assert_eq!(normals.len(), before.len());
+        assert!(
+            normals.iter().all(|n| n[2] < -0.99),
+            "normals face the camera"
+        );
+        let left = before.iter().filter(|p| p[0] < -0.01).count();
+        assert!(report.projected >= left * 9 / 10 && report.projected <= left + before.len() / 50);
+        // The wall is flat and of one colour: growth labels all of it.
+        assert!(cloud.labels.class.iter().all(|&c| c == 2));
+
+        let (mut cloud, camera) = wall();
+        let broken = LabelImage {
+            width: 500,
+            height: 500,
+            values: vec![0; 10],
+        };
+        let image = MaskedImage {
+            classes: &broken,
+            camera: &camera,
+            ..image
+        };
+        let result = propagate(
+            &mut cloud,
+            &[image],
+            &labels,
+            &PropagateParams::default(),
+            |_| ControlFlow::Continue(()),
+        );
+        assert!(matches!(
+            result,
+            Err(PropagateError::Mapping { image: 0, .. })
+        ));
+        assert_eq!(cloud.positions, before);
+        assert!(cloud.normals.is_none() && cloud.labels.class.iter().all(|&c| c == 0));
+    }
 }

@@ -110,11 +110,28 @@ impl GrowingParams {
     }
 }
 
-/// Per-point columns growth reads, in cloud order.
+/// Per-point normals and the order they come in.
+#[derive(Clone, Copy, Debug)]
+pub enum Normals<'a> {
+    /// In cloud order (growth copies them into slot order).
+    CloudOrder(&'a [[f32; 3]]),
+    /// Already in the index's slot order (as mapping used them), read in place.
+    SlotOrder(&'a [[f32; 3]]),
+}
+
+impl Normals<'_> {
+    fn len(&self) -> usize {
+        match self {
+            Self::CloudOrder(n) | Self::SlotOrder(n) => n.len(),
+        }
+    }
+}
+
+/// Per-point columns growth reads; colours and eligibility in cloud order.
 #[derive(Clone, Copy, Debug)]
 pub struct GrowingInput<'a> {
     /// Unit normals, consistently oriented (e.g. towards the cameras).
-    pub normals: &'a [[f32; 3]],
+    pub normals: Normals<'a>,
     /// Colours; without them the colour criterion is skipped.
     pub colors: Option<&'a [[u8; 3]]>,
     /// Points that may be grown into (e.g. statistical-outlier inliers); `None` = all.

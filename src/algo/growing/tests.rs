@@ -16,7 +16,7 @@ impl Scene {
 
     fn input(&self) -> GrowingInput<'_> {
         GrowingInput {
-            normals: &self.normals,
+            normals: Normals::CloudOrder(&self.normals),
             colors: Some(&self.colors),
             eligible: None,
         }
@@ -393,7 +393,7 @@ fn ineligible_points_restricted_classes_and_bad_input() {
     );
 
     let short = GrowingInput {
-        normals: &scene.normals[..3],
+        normals: Normals::CloudOrder(&scene.normals[..3]),
         ..scene.input()
     };
     let err = grow_regions(&index, &short, &mut labels, &p, |_| {
@@ -409,7 +409,7 @@ fn ineligible_points_restricted_classes_and_bad_input() {
 
     let empty = SpatialIndex::build(&[], &IndexParams::default());
     let none = GrowingInput {
-        normals: &[],
+        normals: Normals::SlotOrder(&[]),
         colors: None,
         eligible: None,
     };
@@ -572,26 +572,34 @@ fn waves_match_the_naive_rule() {
             ..GrowingParams::default()
         };
         let expected = reference_waves(&scene, &seeds, &p);
-        let mut grown = labels.clone();
-        let mut waves = Vec::new();
-        grow_regions(&scene.index(), &scene.input(), &mut grown, &p, |w| {
-            let mut added: Vec<(u32, u16)> = w
-                .added
-                .iter()
-                .map(|&i| (i, w.labels.class[i as usize]))
-                .collect();
-            added.sort_unstable();
-            waves.push(added);
-            ControlFlow::Continue(())
-        })
-        .unwrap();
         assert!(
             expected.len() > 5,
             "{reference:?}: the scene grows over several waves"
         );
-        assert_eq!(waves.len(), expected.len(), "{reference:?}: wave count");
-        for (w, (got, want)) in waves.iter().zip(&expected).enumerate() {
-            assert_eq!(got, want, "{reference:?}: wave {}", w + 1);
+        let index = scene.index();
+        let slot_normals = index.to_slot_order(&scene.normals);
+        let in_slot_order = GrowingInput {
+            normals: Normals::SlotOrder(&slot_normals),
+            ..scene.input()
+        };
+        for input in [scene.input(), in_slot_order] {
+            let mut grown = labels.clone();
+            let mut waves = Vec::new();
+            grow_regions(&index, &input, &mut grown, &p, |w| {
+                let mut added: Vec<(u32, u16)> = w
+                    .added
+                    .iter()
+                    .map(|&i| (i, w.labels.class[i as usize]))
+                    .collect();
+                added.sort_unstable();
+                waves.push(added);
+                ControlFlow::Continue(())
+            })
+            .unwrap();
+            assert_eq!(waves.len(), expected.len(), "{reference:?}: wave count");
+            for (w, (got, want)) in waves.iter().zip(&expected).enumerate() {
+                assert_eq!(got, want, "{reference:?}: wave {}", w + 1);
+            }
         }
     }
 }

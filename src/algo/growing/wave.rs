@@ -11,12 +11,13 @@
 //! judge the same candidate (no shared claims, no atomics). Runs are processed and their
 //! results concatenated in Morton order, which is ascending slot order.
 
+use std::borrow::Cow;
 use std::ops::Range;
 
 use rayon::prelude::*;
 
 use super::members::{Criteria, Member, Members};
-use super::{ClassCount, GrowingInput, GrowingParams, NormalReference, lab_in_slot_order};
+use super::{ClassCount, GrowingInput, GrowingParams, NormalReference, Normals, lab_in_slot_order};
 use crate::algo::color::{Lab, delta_e76_squared};
 use crate::algo::spatial_index::{LevelCells, SpatialIndex};
 
@@ -64,10 +65,10 @@ impl ClassState {
 }
 
 /// Growth state in slot order.
-pub(super) struct State {
+pub(super) struct State<'a> {
     class: Vec<u16>,
     open: Vec<bool>,
-    normals: Vec<[f32; 3]>,
+    normals: Cow<'a, [[f32; 3]]>,
     lab: Option<Vec<Lab>>,
     open_per_cell: Vec<u32>,
     open_per_run: Vec<u32>,
@@ -100,10 +101,10 @@ struct Scratch {
     passing: Vec<(u64, usize)>,
 }
 
-impl State {
+impl<'a> State<'a> {
     pub(super) fn new(
         index: &SpatialIndex,
-        input: &GrowingInput,
+        input: &GrowingInput<'a>,
         class_in_cloud_order: &[u16],
         params: &GrowingParams,
     ) -> Self {
@@ -114,7 +115,10 @@ impl State {
             .enumerate()
             .map(|(s, &c)| c == 0 && eligible.as_ref().is_none_or(|e| e[s]))
             .collect();
-        let normals = index.to_slot_order(input.normals);
+        let normals = match input.normals {
+            Normals::CloudOrder(n) => Cow::Owned(index.to_slot_order(n)),
+            Normals::SlotOrder(n) => Cow::Borrowed(n),
+        };
         let lab = lab_in_slot_order(index, input.colors);
         let open_per_cell: Vec<u32> = (0..index.cell_count())
             .into_par_iter()
