@@ -256,77 +256,84 @@ impl SpatialIndex {
     /// [`Self::knn_slots`].
     pub(crate) fn par_map_knn<T, F>(&self, k: usize, f: F) -> Vec<T>
     where
-        T: Send,
+        T: Send + Default + Clone,
         F: Fn(usize, &[SlotNeighbor]) -> T + Sync,
     {
         const CELLS_PER_TASK: usize = 64;
-        let tasks = self.cell_keys.len().div_ceil(CELLS_PER_TASK);
-        let chunks: Vec<Vec<T>> = (0..tasks)
-            .into_par_iter()
-            .map(|task| {
-                let cells =
-                    task * CELLS_PER_TASK..((task + 1) * CELLS_PER_TASK).min(self.cell_keys.len());
-                let slots =
-                    self.cell_start[cells.start] as usize..self.cell_start[cells.end] as usize;
-                let mut out = Vec::with_capacity(slots.len());
-                let mut candidate_slots: Vec<u32> = Vec::new();
-                let mut candidate_positions: Vec<[f32; 3]> = Vec::new();
-                let mut best = Vec::new();
-                let mut keys: Vec<u64> = Vec::new();
-                let mut distances: Vec<f32> = Vec::new();
-                let mut previous_kth2 = f32::INFINITY;
-                for cell in cells {
-                    candidate_slots.clear();
-                    candidate_positions.clear();
-                    let center = morton::decode(self.cell_keys[cell]).map(i64::from);
-                    self.for_block(0, center, |range| {
-                        candidate_slots.extend(range.start as u32..range.end as u32);
-                        candidate_positions.extend_from_slice(&self.positions[range]);
-                    });
-                    let own = self.cell_start[cell] as usize..self.cell_start[cell + 1] as usize;
-                    for slot in own {
-                        let q = self.positions[slot];
-                        // Neighbouring points have similar k-th distances: keep only the
-                        // candidates within 1.5× the previous one (all of them if that
-                        // leaves fewer than k), so the selection works on few keys.
-                        distances.clear();
-                        distances.extend(candidate_positions.iter().map(|p| dist2(q, *p)));
-                        let mut cutoff = 2.25 * previous_kth2;
-                        loop {
-                            keys.clear();
-                            keys.extend(
-                                distances
-                                    .iter()
-                                    .zip(&candidate_slots)
-                                    .filter(|(d, _)| **d <= cutoff)
-                                    .map(|(d, &s)| u64::from(d.to_bits()) << 32 | u64::from(s)),
-                            );
-                            if keys.len() >= k || cutoff == f32::INFINITY {
-                                break;
-                            }
-                            cutoff = f32::INFINITY;
-                        }
-                        keep_k_smallest(&mut keys, k);
-                        if let Some(&last) = keys.last() {
-                            previous_kth2 = f32::from_bits((last >> 32) as u32);
-                        }
-                        best.clear();
-                        best.extend(
-                            keys.iter()
-                                .map(|&key| (f32::from_bits((key >> 32) as u32), key as u32))
-                                .filter(|n| !n.0.is_nan()),
+        let task_cells = |task: usize| {
+            task * CELLS_PER_TASK..((task + 1) * CELLS_PER_TASK).min(self.cell_keys.len())
+        };
+        // Each task owns the consecutive slots of its cells and writes their results in
+        // place: no per-task vectors to concatenate (a second copy of the output).
+        let mut results = vec![T::default(); self.len()];
+        let mut parts = Vec::new();
+        let mut rest = results.as_mut_slice();
+        for task in 0..self.cell_keys.len().div_ceil(CELLS_PER_TASK) {
+            let cells = task_cells(task);
+            let len = (self.cell_start[cells.end] - self.cell_start[cells.start]) as usize;
+            let (part, tail) = std::mem::take(&mut rest).split_at_mut(len);
+            parts.push(part);
+            rest = tail;
+        }
+        parts.into_par_iter().enumerate().for_each(|(task, out)| {
+            let cells = task_cells(task);
+            let first_slot = self.cell_start[cells.start] as usize;
+            let mut candidate_slots: Vec<u32> = Vec::new();
+            let mut candidate_positions: Vec<[f32; 3]> = Vec::new();
+            let mut best = Vec::new();
+            let mut keys: Vec<u64> = Vec::new();
+            let mut distances: Vec<f32> = Vec::new();
+            let mut previous_kth2 = f32::INFINITY;
+            for cell in cells {
+                candidate_slots.clear();
+                candidate_positions.clear();
+                let center = morton::decode(self.cell_keys[cell]).map(i64::from);
+                self.for_block(0, center, |range| {
+                    candidate_slots.extend(range.start as u32..range.end as u32);
+                    candidate_positions.extend_from_slice(&self.positions[range]);
+                });
+                let own = self.cell_start[cell] as usize..self.cell_start[cell + 1] as usize;
+                for slot in own {
+                    let q = self.positions[slot];
+                    // Neighbouring points have similar k-th distances: keep only the
+                    // candidates within 1.5× the previous one (all of them if that
+                    // leaves fewer than k), so the selection works on few keys.
+                    distances.clear();
+                    distances.extend(candidate_positions.iter().map(|p| dist2(q, *p)));
+                    let mut cutoff = 2.25 * previous_kth2;
+                    loop {
+                        keys.clear();
+                        keys.extend(
+                            distances
+                                .iter()
+                                .zip(&candidate_slots)
+                                .filter(|(d, _)| **d <= cutoff)
+                                .map(|(d, &s)| u64::from(d.to_bits()) << 32 | u64::from(s)),
                         );
-                        let (_, margin) = self.block_at(self.grid_coords(q), 0);
-                        let exact = best.len() == k && best[k - 1].0 <= margin * margin;
-                        if !exact {
-                            self.knn_slots(q, k, &mut best);
+                        if keys.len() >= k || cutoff == f32::INFINITY {
+                            break;
                         }
-                        out.push(f(slot, &best));
+                        cutoff = f32::INFINITY;
                     }
+                    keep_k_smallest(&mut keys, k);
+                    if let Some(&last) = keys.last() {
+                        previous_kth2 = f32::from_bits((last >> 32) as u32);
+                    }
+                    best.clear();
+                    best.extend(
+                        keys.iter()
+                            .map(|&key| (f32::from_bits((key >> 32) as u32), key as u32))
+                            .filter(|n| !n.0.is_nan()),
+                    );
+                    let (_, margin) = self.block_at(self.grid_coords(q), 0);
+                    let exact = best.len() == k && best[k - 1].0 <= margin * margin;
+                    if !exact {
+                        self.knn_slots(q, k, &mut best);
+                    }
+                    out[slot - first_slot] = f(slot, &best);
                 }
-                out
-            })
-            .collect();
-        chunks.into_iter().flatten().collect()
+            }
+        });
+        results
     }
 }
