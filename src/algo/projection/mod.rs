@@ -8,6 +8,8 @@
 //! 1. project, keep the pixel and the range (distance to the optic centre) of points
 //!    inside the image, and splat each into a coarse [`depth::DepthGrid`] with a
 //!    footprint of `splat_scale × point_spacing` (seed 002's z-buffer, made gap-free);
+//!    blocks of consecutive points whose bounding sphere lies outside a cone holding all
+//!    the image's rays ([`cone`]) are skipped unprojected;
 //! 2. a point is visible when its range is within `tolerance(range)` of its grid cell's
 //!    front range, where the tolerance is `depth_tolerance ×` (footprint + cell size) in
 //!    metres at that range, at least `min_depth_tolerance_m`: points of the front surface
@@ -16,11 +18,14 @@
 //!    unless the mask changes value within `border_erosion_px` of that pixel (edge bleed).
 //!
 //! The grid cell defaults to the median footprint in pixels, so a point touches about 2×2
-//! cells. The passes walk the points in whatever row order [`MappingPoints`] gives:
-//! [`crate::algo::propagate`] passes the spatial index's Morton order, so neighbouring
-//! rows land on neighbouring pixels and the depth grid and mask stay in cache (in a cloud
-//! stored in random order, as the demo's, almost every access would miss). Each labelled point becomes an [`Observation`] carrying what fusion weighs: the
+//! cells. Each labelled point becomes an [`Observation`] carrying what fusion weighs: the
 //! cosine between the normal and the viewing ray, and the resolution in pixels per metre.
+//!
+//! The passes walk the points in whatever row order [`MappingPoints`] gives:
+//! [`crate::algo::propagate`] passes the spatial index's Morton order, so neighbouring rows
+//! land on neighbouring pixels, the depth grid and mask stay in cache (in a cloud stored
+//! in random order, as the demo's, almost every access would miss) and the culling blocks
+//! are small patches of surface.
 
 mod cone;
 mod depth;
