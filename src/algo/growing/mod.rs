@@ -39,7 +39,6 @@ mod wave;
 
 use std::ops::ControlFlow;
 
-use super::color::{Lab, srgb_to_lab};
 use super::spatial_index::SpatialIndex;
 use crate::model::{LabelSource, PointLabels};
 
@@ -233,7 +232,13 @@ pub fn grow_regions(
         result.waves += 1;
         result.grown += added.len();
         added_points.clear();
-        for &(slot, class, confidence) in &added {
+        for &wave::Joined {
+            slot,
+            class,
+            confidence,
+            ..
+        } in &added
+        {
             let i = index.original()[slot as usize] as usize;
             labels.class[i] = class;
             labels.source[i] = LabelSource::Grown;
@@ -254,19 +259,6 @@ pub fn grow_regions(
         }
     }
     Ok(result)
-}
-
-/// CIELAB colours of the points in slot order, if the cloud has colours.
-fn lab_in_slot_order(index: &SpatialIndex, colors: Option<&[[u8; 3]]>) -> Option<Vec<Lab>> {
-    use rayon::prelude::*;
-    let colors = colors?;
-    Some(
-        index
-            .original()
-            .par_iter()
-            .map(|&i| srgb_to_lab(colors[i as usize]))
-            .collect(),
-    )
 }
 
 #[cfg(test)]

@@ -17,8 +17,8 @@ use std::ops::Range;
 use rayon::prelude::*;
 
 use super::members::{Criteria, Member, Members};
-use super::{ClassCount, GrowingInput, GrowingParams, NormalReference, Normals, lab_in_slot_order};
-use crate::algo::color::{Lab, delta_e76_squared};
+use super::{ClassCount, GrowingInput, GrowingParams, NormalReference, Normals};
+use crate::algo::color::{Lab, delta_e76_squared, srgb_to_lab};
 use crate::algo::spatial_index::{LevelCells, SpatialIndex};
 
 /// Marks a class id that does not grow.
@@ -69,7 +69,9 @@ pub(super) struct State<'a> {
     class: Vec<u16>,
     open: Vec<bool>,
     normals: Cow<'a, [[f32; 3]]>,
-    lab: Option<Vec<Lab>>,
+    /// Colours in slot order (3 B/point; CIELAB is computed where a candidate is judged,
+    /// instead of being kept for every point at 12 B).
+    colors: Option<Vec<[u8; 3]>>,
     open_per_cell: Vec<u32>,
     open_per_run: Vec<u32>,
     classes: Vec<ClassState>,
@@ -91,6 +93,19 @@ struct Group {
     /// Their bounding box.
     lo: [f32; 3],
     hi: [f32; 3],
+}
+
+/// A point a wave adds.
+#[derive(Clone, Copy)]
+pub(super) struct Joined {
+    /// Its slot.
+    pub slot: u32,
+    /// The class it joins.
+    pub class: u16,
+    /// `1 − ΔE / threshold` (1 without colours).
+    pub confidence: f32,
+    /// Its CIELAB colour (zero without colours), for the class's running mean.
+    lab: Lab,
 }
 
 /// Per-task buffers of a wave.
@@ -119,7 +134,8 @@ impl<'a> State<'a> {
             Normals::CloudOrder(n) => Cow::Owned(index.to_slot_order(n)),
             Normals::SlotOrder(n) => Cow::Borrowed(n),
         };
-        let lab = lab_in_slot_order(index, input.colors);
+        let colors = input.colors.map(|c| index.to_slot_order(c));
+        let lab_at = |slot: usize| colors.as_ref().map(|c| srgb_to_lab(c[slot]));
         let open_per_cell: Vec<u32> = (0..index.cell_count())
             .into_par_iter()
             .map(|id| index.cell_slots(id).filter(|&s| open[s]).count() as u32)
@@ -169,16 +185,17 @@ impl<'a> State<'a> {
         for (slot, &c) in class.iter().enumerate() {
             let ci = class_index[usize::from(c)];
             if ci != NOT_GROWING {
-                classes[usize::from(ci)].add(lab.as_ref().map(|l| l[slot]), normals[slot]);
+                classes[usize::from(ci)].add(lab_at(slot), normals[slot]);
                 frontier.push(slot as u32);
             }
         }
         classes.iter_mut().for_each(ClassState::update_means);
-        if let Some(lab) = &lab {
+        if colors.is_some() {
             let mut spread2 = vec![0.0f64; classes.len()];
             for &slot in &frontier {
                 let ci = usize::from(class_index[usize::from(class[slot as usize])]);
-                let de2 = delta_e76_squared(lab[slot as usize], classes[ci].mean_lab);
+                let lab = lab_at(slot as usize).unwrap_or_default();
+                let de2 = delta_e76_squared(lab, classes[ci].mean_lab);
                 spread2[ci] += f64::from(de2);
             }
             for (c, sum) in classes.iter_mut().zip(spread2) {
@@ -190,7 +207,7 @@ impl<'a> State<'a> {
             class,
             open,
             normals,
-            lab,
+            colors,
             open_per_cell,
             group_of_run: vec![NO_GROUP; levels.run_count()],
             open_per_run,
@@ -216,11 +233,7 @@ impl<'a> State<'a> {
 
     /// Runs one wave from the frontier: the points it adds as (slot, class, confidence),
     /// ascending slot.
-    pub(super) fn expand(
-        &mut self,
-        index: &SpatialIndex,
-        params: &GrowingParams,
-    ) -> Vec<(u32, u16, f32)> {
+    pub(super) fn expand(&mut self, index: &SpatialIndex, params: &GrowingParams) -> Vec<Joined> {
         let radius = params.radius_m();
         if self.frontier.is_empty() || radius.is_nan() || radius <= 0.0 {
             return Vec::new();
@@ -272,7 +285,7 @@ impl<'a> State<'a> {
         targets.par_sort_unstable();
         targets.dedup();
         let criteria = Criteria::new(params);
-        let parts: Vec<Vec<(u32, u16, f32)>> = targets
+        let parts: Vec<Vec<Joined>> = targets
             .par_iter()
             .map_init(Scratch::default, |scratch, &run| {
                 this.claim_run(index, &groups, run as usize, &criteria, scratch)
@@ -300,7 +313,7 @@ impl<'a> State<'a> {
         run: usize,
         criteria: &Criteria,
         scratch: &mut Scratch,
-    ) -> Vec<(u32, u16, f32)> {
+    ) -> Vec<Joined> {
         let positions = index.sorted_positions();
         let open_cells = || {
             self.levels
@@ -382,12 +395,17 @@ impl<'a> State<'a> {
                 if let Some(&(key, k)) = winner {
                     let state = &self.classes[usize::from(near.runs[k].0)];
                     let delta_e = f32::from_bits((key >> 16) as u32).sqrt();
-                    let confidence = if self.lab.is_some() && state.max_delta_e > 0.0 {
+                    let confidence = if self.colors.is_some() && state.max_delta_e > 0.0 {
                         (1.0 - delta_e / state.max_delta_e).clamp(0.0, 1.0)
                     } else {
                         1.0
                     };
-                    joined.push((slot as u32, state.id, confidence));
+                    joined.push(Joined {
+                        slot: slot as u32,
+                        class: state.id,
+                        confidence,
+                        lab,
+                    });
                 }
             }
         }
@@ -396,12 +414,14 @@ impl<'a> State<'a> {
 
     /// The colour of `slot` (zero without colours, where every ΔE is 0).
     fn lab_of(&self, slot: usize) -> Lab {
-        self.lab.as_ref().map_or([0.0; 3], |lab| lab[slot])
+        self.colors
+            .as_ref()
+            .map_or([0.0; 3], |colors| srgb_to_lab(colors[slot]))
     }
 
     /// The colour candidates are compared with for `class` (zero without colours).
     fn mean_lab(&self, class: &ClassState) -> Lab {
-        if self.lab.is_some() {
+        if self.colors.is_some() {
             class.mean_lab
         } else {
             [0.0; 3]
@@ -409,9 +429,12 @@ impl<'a> State<'a> {
     }
 
     /// Makes a wave's points members and the next frontier.
-    pub(super) fn commit(&mut self, index: &SpatialIndex, added: &[(u32, u16, f32)]) {
+    pub(super) fn commit(&mut self, index: &SpatialIndex, added: &[Joined]) {
         self.frontier.clear();
-        for &(slot, class, _) in added {
+        for &Joined {
+            slot, class, lab, ..
+        } in added
+        {
             let s = slot as usize;
             self.class[s] = class;
             self.open[s] = false;
@@ -419,7 +442,7 @@ impl<'a> State<'a> {
             self.open_per_cell[cell] -= 1;
             self.open_per_run[self.levels.run_of(cell)] -= 1;
             let ci = usize::from(self.class_index[usize::from(class)]);
-            let lab = self.lab.as_ref().map(|l| l[s]);
+            let lab = self.colors.is_some().then_some(lab);
             self.classes[ci].add(lab, self.normals[s]);
             self.frontier.push(slot);
         }
