@@ -54,8 +54,8 @@ pub enum Spacing<'a> {
     /// ([`crate::algo::spatial_index::SpatialIndex::mean_spacing`]).
     Uniform(f32),
     /// One spacing per row of the [`MappingPoints`], m
-    /// ([`crate::algo::spatial_index::SpatialIndex::local_spacing_by_slot`]); clouds of varying
-    /// density need it, or their sparse parts leak.
+    /// ([`crate::algo::spatial_index::SpatialIndex::local_spacing_by_slot`]); clouds of
+    /// varying density need it, or their sparse parts leak.
     PerPoint(&'a [f32]),
 }
 
@@ -66,7 +66,8 @@ pub struct MappingPoints<'a> {
     pub positions: &'a [[f32; 3]],
     /// Unit normals per row, for the view angle fusion weighs.
     pub normals: Option<&'a [[f32; 3]]>,
-    /// The cloud index of each row; `None` when row `i` is point `i`.
+    /// The cloud index of each row, a permutation of `0..positions.len()`; `None` when
+    /// row `i` is point `i`.
     pub ids: Option<&'a [u32]>,
     /// The cloud's origin (world = origin + local).
     pub origin: nalgebra::Vector3<f64>,
@@ -303,10 +304,11 @@ pub fn map_points(
     Ok(result)
 }
 
-/// The bounding box of the finite `positions` (inverted when there are none).
+/// The bounding box of the finite `positions` (inverted when there are none): a stray
+/// infinite coordinate must not make a block look unbounded and get it culled.
 fn bounds(positions: &[[f32; 3]]) -> ([f32; 3], [f32; 3]) {
     let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
-    for p in positions {
+    for p in positions.iter().filter(|p| p.iter().all(|c| c.is_finite())) {
         for a in 0..3 {
             lo[a] = lo[a].min(p[a]);
             hi[a] = hi[a].max(p[a]);

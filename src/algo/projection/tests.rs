@@ -277,3 +277,19 @@ fn masks_of_another_size_are_scaled_and_bad_masks_rejected() {
     let none = map_image(&empty, &camera, &mask, &params).unwrap();
     assert_eq!(none.visible_count, 0);
 }
+
+#[test]
+fn block_bounds_ignore_non_finite_points() {
+    let positions = [
+        [1.0, -2.0, 3.0],
+        [f32::INFINITY, 0.0, 0.0],
+        [f32::NAN, 9.0, 9.0],
+        [-1.0, 4.0, 0.5],
+    ];
+    assert_eq!(bounds(&positions), ([-1.0, -2.0, 0.5], [1.0, 4.0, 3.0]));
+    let (lo, hi) = bounds(&[[f32::NEG_INFINITY, 0.0, 0.0]]);
+    assert!(
+        lo.iter().zip(&hi).all(|(l, h)| l > h),
+        "no finite point: inverted box"
+    );
+}

@@ -198,8 +198,8 @@ impl SpatialIndex {
 }
 
 /// The mean distance from `slot` to the first `k` of its ascending `neighbours` other than
-/// itself (0 when there are none): [`SpatialIndex::local_spacing_by_slot`], also taken from the
-/// neighbourhoods normals are estimated from.
+/// itself (0 when there are none): [`SpatialIndex::local_spacing_by_slot`], also taken
+/// from the neighbourhoods normals are estimated from.
 pub(crate) fn spacing_of(slot: usize, neighbours: &[query::SlotNeighbor], k: usize) -> f32 {
     let (sum, count) = neighbours
         .iter()
