@@ -10,7 +10,7 @@
 
 use rayon::prelude::*;
 
-use super::spatial_index::{SpatialIndex, spacing_of};
+use super::spatial_index::{SlotNeighbor, SpatialIndex, spacing_of};
 
 /// Which way normals should face.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -75,35 +75,31 @@ pub fn estimate_normals(index: &SpatialIndex, params: &NormalParams) -> NormalRe
 pub fn estimate_normals_by_slot(index: &SpatialIndex, params: &NormalParams) -> NormalResult {
     let k = params.k.max(3);
     let positions = index.sorted_positions();
-    let spacing_k = params.spacing_k;
-    let searched = if spacing_k > 0 {
-        k.max(spacing_k + 1)
-    } else {
-        k
+    let normal_of = |neighbours: &[SlotNeighbor]| {
+        let mut points = [[0.0f32; 3]; 64];
+        let nearest = &neighbours[..neighbours.len().min(k).min(64)];
+        for (dst, n) in points.iter_mut().zip(nearest) {
+            *dst = positions[n.1 as usize];
+        }
+        pca_normal(&points[..nearest.len()]).unwrap_or([0.0; 3])
     };
-    let (mut by_slot, spacing): (Vec<[f32; 3]>, Vec<f32>) = index
-        .par_map_knn(searched, |slot, neighbours| {
-            let mut points = [[0.0f32; 3]; 64];
-            let nearest = &neighbours[..neighbours.len().min(k).min(64)];
-            for (dst, n) in points.iter_mut().zip(nearest) {
-                *dst = positions[n.1 as usize];
-            }
-            let normal = pca_normal(&points[..nearest.len()]).unwrap_or([0.0; 3]);
-            let spacing = if spacing_k > 0 {
-                spacing_of(slot, neighbours, spacing_k)
-            } else {
-                0.0
-            };
-            (normal, spacing)
-        })
-        .into_par_iter()
-        .unzip();
+    let spacing_k = params.spacing_k;
+    let (mut by_slot, spacing): (Vec<[f32; 3]>, Vec<f32>) = if spacing_k == 0 {
+        (index.par_map_knn(k, |_, n| normal_of(n)), Vec::new())
+    } else {
+        index
+            .par_map_knn(k.max(spacing_k + 1), |slot, n| {
+                (normal_of(n), spacing_of(slot, n, spacing_k))
+            })
+            .into_par_iter()
+            .unzip()
+    };
     orient(index, &mut by_slot, params.orientation);
     let degenerate = by_slot.par_iter().filter(|n| **n == [0.0; 3]).count();
     NormalResult {
         normals: by_slot,
         degenerate,
-        spacing: if spacing_k > 0 { spacing } else { Vec::new() },
+        spacing,
     }
 }
 

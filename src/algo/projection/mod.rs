@@ -32,6 +32,7 @@ mod depth;
 
 use rayon::prelude::*;
 
+use crate::algo::spatial_index::finite_box;
 use crate::model::{Camera, PointCloud};
 use cone::ViewCone;
 use depth::DepthGrid;
@@ -240,7 +241,9 @@ pub fn map_points(
         .for_each(|(chunk, (out, positions))| {
             let blocks = out.chunks_mut(CULL_BLOCK).zip(positions.chunks(CULL_BLOCK));
             for (block, (out, positions)) in blocks.enumerate() {
-                let (lo, hi) = bounds(positions);
+                // Finite points only: a stray infinite coordinate must not make the block
+                // look unbounded and get its visible points culled.
+                let (lo, hi) = finite_box(positions);
                 if !cone.may_see(lo, hi) {
                     continue;
                 }
@@ -302,19 +305,6 @@ pub fn map_points(
     }
     result.visible_count = result.visible.iter().map(|w| w.count_ones() as usize).sum();
     Ok(result)
-}
-
-/// The bounding box of the finite `positions` (inverted when there are none): a stray
-/// infinite coordinate must not make a block look unbounded and get it culled.
-fn bounds(positions: &[[f32; 3]]) -> ([f32; 3], [f32; 3]) {
-    let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
-    for p in positions.iter().filter(|p| p.iter().all(|c| c.is_finite())) {
-        for a in 0..3 {
-            lo[a] = lo[a].min(p[a]);
-            hi[a] = hi[a].max(p[a]);
-        }
-    }
-    (lo, hi)
 }
 
 /// The camera moved into the cloud's local frame.

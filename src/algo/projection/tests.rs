@@ -286,8 +286,8 @@ fn block_bounds_ignore_non_finite_points() {
         [f32::NAN, 9.0, 9.0],
         [-1.0, 4.0, 0.5],
     ];
-    assert_eq!(bounds(&positions), ([-1.0, -2.0, 0.5], [1.0, 4.0, 3.0]));
-    let (lo, hi) = bounds(&[[f32::NEG_INFINITY, 0.0, 0.0]]);
+    assert_eq!(finite_box(&positions), ([-1.0, -2.0, 0.5], [1.0, 4.0, 3.0]));
+    let (lo, hi) = finite_box(&[[f32::NEG_INFINITY, 0.0, 0.0]]);
     assert!(
         lo.iter().zip(&hi).all(|(l, h)| l > h),
         "no finite point: inverted box"

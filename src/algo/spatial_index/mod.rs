@@ -33,6 +33,7 @@ use cell_table::CellTable;
 pub(crate) use levels::LevelCells;
 
 pub use query::Neighbor;
+pub(crate) use query::SlotNeighbor;
 
 /// How to build a [`SpatialIndex`].
 #[derive(Clone, Debug, PartialEq)]
@@ -200,7 +201,7 @@ impl SpatialIndex {
 /// The mean distance from `slot` to the first `k` of its ascending `neighbours` other than
 /// itself (0 when there are none): [`SpatialIndex::local_spacing_by_slot`], also taken
 /// from the neighbourhoods normals are estimated from.
-pub(crate) fn spacing_of(slot: usize, neighbours: &[query::SlotNeighbor], k: usize) -> f32 {
+pub(crate) fn spacing_of(slot: usize, neighbours: &[SlotNeighbor], k: usize) -> f32 {
     let (sum, count) = neighbours
         .iter()
         .filter(|n| n.1 as usize != slot)
@@ -209,33 +210,31 @@ pub(crate) fn spacing_of(slot: usize, neighbours: &[query::SlotNeighbor], k: usi
     if count == 0 { 0.0 } else { sum / count as f32 }
 }
 
-/// Bounds of the finite positions.
+/// Bounds of the finite positions, `None` when there are none.
 fn finite_bounds(positions: &[[f32; 3]]) -> Option<([f32; 3], [f32; 3])> {
-    positions
-        .par_iter()
-        .filter(|p| p.iter().all(|c| c.is_finite()))
-        .fold(
-            || None,
-            |acc: Option<([f32; 3], [f32; 3])>, p| {
-                let (mut lo, mut hi) = acc.unwrap_or((*p, *p));
-                for a in 0..3 {
-                    lo[a] = lo[a].min(p[a]);
-                    hi[a] = hi[a].max(p[a]);
-                }
-                Some((lo, hi))
-            },
-        )
-        .reduce(
-            || None,
-            |a, b| match (a, b) {
-                (Some((lo_a, hi_a)), Some((lo_b, hi_b))) => Some((
-                    std::array::from_fn(|i| lo_a[i].min(lo_b[i])),
-                    std::array::from_fn(|i| hi_a[i].max(hi_b[i])),
-                )),
-                (a, None) => a,
-                (None, b) => b,
-            },
-        )
+    let (lo, hi) = positions.par_chunks(1 << 14).map(finite_box).reduce(
+        || ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]),
+        |(lo_a, hi_a), (lo_b, hi_b)| {
+            (
+                std::array::from_fn(|i| lo_a[i].min(lo_b[i])),
+                std::array::from_fn(|i| hi_a[i].max(hi_b[i])),
+            )
+        },
+    );
+    (lo[0] <= hi[0]).then_some((lo, hi))
+}
+
+/// The bounding box of the finite `positions`, inverted (`lo > hi`) when there are none;
+/// one sequential pass, for blocks that are already a parallel task's share.
+pub(crate) fn finite_box(positions: &[[f32; 3]]) -> ([f32; 3], [f32; 3]) {
+    let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+    for p in positions.iter().filter(|p| p.iter().all(|c| c.is_finite())) {
+        for a in 0..3 {
+            lo[a] = lo[a].min(p[a]);
+            hi[a] = hi[a].max(p[a]);
+        }
+    }
+    (lo, hi)
 }
 
 /// Grid coordinates of a position, clamped into the grid (non-finite values land in 0).
