@@ -411,14 +411,16 @@ mod tests {
             confidence: 1.0,
         };
         let labels = LabelSet::heritage_default();
-        let report = propagate(
-            &mut cloud,
-            &[image],
-            &labels,
-            &PropagateParams::default(),
-            |_| ControlFlow::Continue(()),
-        )
-        .unwrap();
+        let run = |cloud: &mut PointCloud, image| {
+            propagate(
+                cloud,
+                &[image],
+                &labels,
+                &PropagateParams::default(),
+                |_| ControlFlow::Continue(()),
+            )
+        };
+        let report = run(&mut cloud, image).unwrap();
         assert_eq!(cloud.positions, before);
         let normals = cloud.normals.as_ref().expect("normals were estimated");
         assert_eq!(normals.len(), before.len());
@@ -442,13 +444,7 @@ mod tests {
             camera: &camera,
             ..image
         };
-        let result = propagate(
-            &mut cloud,
-            &[image],
-            &labels,
-            &PropagateParams::default(),
-            |_| ControlFlow::Continue(()),
-        );
+        let result = run(&mut cloud, image);
         assert!(matches!(
             result,
             Err(PropagateError::Mapping { image: 0, .. })
