@@ -15,7 +15,7 @@ use super::growing::{
 use super::normals::{NormalParams, Orientation, estimate_normals_by_slot};
 use super::outliers::{OutlierParams, remove_statistical_outliers};
 use super::projection::{
-    ClassMask, MappingParams, MappingPoints, MappingResult, Spacing, map_points,
+    ClassMask, CullBounds, MappingParams, MappingPoints, MappingResult, Spacing, map_points,
 };
 use super::spatial_index::{IndexParams, SpatialIndex};
 use super::summary::{PropagationSummary, count_classes, summarize};
@@ -319,11 +319,13 @@ fn map_images(
     timings: &mut PropagateTimings,
 ) -> Result<(ImageMaps, ImageMaps), PropagateError> {
     // Mapping walks the points in the index's Morton order (see `projection`).
+    let bounds = CullBounds::of(index.sorted_positions());
     let points = MappingPoints {
         positions: index.sorted_positions(),
         normals: Some(slot_normals),
         ids: Some(index.original()),
         origin: cloud.origin,
+        bounds: Some(&bounds),
     };
     let mapping_params = MappingParams {
         spacing: Spacing::PerPoint(&spacing),

@@ -4,18 +4,22 @@
 //! For one image, every point is projected through the camera (pose and full distortion
 //! model, [`crate::model::camera::Projector::project_local_f32`]). The camera is moved into
 //! the cloud's local frame once (`t_local = R · origin + t`), so the per-point work never
-//! meets UTM-sized numbers and runs in `f32`. Three parallel passes follow:
-//! 1. project, keep the pixel and the range (distance to the optic centre) of points
-//!    inside the image, and splat each into a coarse [`depth::DepthGrid`] with a
-//!    footprint of `splat_scale × point_spacing` (seed 002's z-buffer, made gap-free);
-//!    blocks of consecutive points whose bounding sphere lies outside a cone holding all
-//!    the image's rays ([`cone`]) are skipped unprojected;
-//! 2. a point is visible when its range is within `tolerance(range)` of its grid cell's
-//!    front range, where the tolerance is `depth_tolerance ×` (footprint + cell size) in
-//!    metres at that range, at least `min_depth_tolerance_m`: points of the front surface
-//!    differ from the front by less than that, points behind it by more;
-//! 3. a visible point takes the class of the mask pixel it falls on (0 = unlabeled),
-//!    unless the mask changes value within `border_erosion_px` of that pixel (edge bleed).
+//! meets UTM-sized numbers and runs in `f32`, eight points at a time
+//! ([`crate::model::camera::Projector::project_local_f32_into`]). Two parallel passes
+//! follow, each over blocks of 256 consecutive points; a block whose bounding
+//! sphere lies outside a cone holding all the image's rays (`cone`) is skipped
+//! unprojected (its bounds, [`CullBounds`], are found once per cloud):
+//! 1. project, and splat each point inside the image into a coarse `depth::DepthGrid`
+//!    with a footprint of `splat_scale × point_spacing` (seed 002's z-buffer, made
+//!    gap-free). Each worker fills a grid of its own; the grids are merged by `min`;
+//! 2. project again (cheaper than keeping 12 bytes per point between the passes): a point
+//!    is visible when its range (distance to the optic centre) is within
+//!    `tolerance(range)` of its grid cell's front range, where the tolerance is
+//!    `depth_tolerance ×` (footprint + cell size) in metres at that range, at least
+//!    `min_depth_tolerance_m`: points of the front surface differ from the front by less
+//!    than that, points behind it by more. A visible point takes the class of the mask
+//!    pixel it falls on (0 = unlabeled), unless the mask changes value within
+//!    `border_erosion_px` of that pixel (edge bleed).
 //!
 //! The grid cell defaults to the median footprint in pixels, so a point touches about 2×2
 //! cells. Each labelled point becomes an [`Observation`] carrying what fusion weighs: the
@@ -72,6 +76,21 @@ pub struct MappingPoints<'a> {
     pub ids: Option<&'a [u32]>,
     /// The cloud's origin (world = origin + local).
     pub origin: nalgebra::Vector3<f64>,
+    /// The culling blocks' bounds of `positions`, when the caller maps several images of
+    /// the same points; `None` finds them per call.
+    pub bounds: Option<&'a CullBounds>,
+}
+
+/// The bounding box of the finite points of each block of `CULL_BLOCK` (256) consecutive
+/// rows: a cloud's are found once and shared by all its images' view-cone culling.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CullBounds(Vec<([f32; 3], [f32; 3])>);
+
+impl CullBounds {
+    /// The blocks' bounds of `positions`.
+    pub fn of(positions: &[[f32; 3]]) -> Self {
+        Self(positions.par_chunks(CULL_BLOCK).map(finite_box).collect())
+    }
 }
 
 impl<'a> MappingPoints<'a> {
@@ -82,6 +101,7 @@ impl<'a> MappingPoints<'a> {
             normals: cloud.normals.as_deref(),
             ids: None,
             origin: cloud.origin,
+            bounds: None,
         }
     }
 
@@ -183,6 +203,9 @@ const CHUNK: usize = 1 << 14;
 /// (in Morton order such a block is a small patch of surface).
 const CULL_BLOCK: usize = 256;
 
+/// Culling blocks per parallel task.
+const BLOCKS_PER_CHUNK: usize = CHUNK / CULL_BLOCK;
+
 /// Projects `mask` (taken by `camera`) onto `cloud`, walking it in cloud order; masks of
 /// another size than the camera's image are scaled to it.
 pub fn map_image(
@@ -225,68 +248,106 @@ pub fn map_points(
         };
         scale * spacing.max(0.0)
     };
-
-    // Pass 1: project and splat.
-    let mut projected = vec![[0.0f32, 0.0, f32::NAN]; count];
     let cell_px = params
         .grid_cell_px
         .unwrap_or_else(|| median_footprint(&view, points.positions, footprint_m))
         .clamp(1, 64);
-    let grid = DepthGrid::new(camera.width, camera.height, cell_px);
     let cone = ViewCone::new(camera, &points.origin);
-    projected
-        .par_chunks_mut(CHUNK)
-        .zip(points.positions.par_chunks(CHUNK))
+    let owned_bounds;
+    let bounds = match points.bounds {
+        Some(bounds) => bounds,
+        None => {
+            owned_bounds = CullBounds::of(points.positions);
+            &owned_bounds
+        }
+    };
+    assert_eq!(
+        bounds.0.len(),
+        count.div_ceil(CULL_BLOCK),
+        "bounds of these points"
+    );
+    // Projects culling block `block` into `out`; false when it is outside the cone.
+    let project_block = |block: usize, positions: &[[f32; 3]], out: &mut [[f32; 3]]| {
+        let (lo, hi) = bounds.0[block];
+        let seen = cone.may_see(lo, hi);
+        if seen {
+            view.projector.project_local_f32_into(positions, out);
+        }
+        seen
+    };
+
+    // Pass 1: project and splat. Each worker splats into a grid of its own (no atomics,
+    // no shared cache lines) and takes every `workers`-th chunk, so culled stretches of
+    // the cloud are shared out evenly; the grids are merged by `min`, which does not
+    // care about order.
+    let workers = rayon::current_num_threads().max(1);
+    let splat_share = |worker: usize| {
+        let mut grid = DepthGrid::new(camera.width, camera.height, cell_px);
+        let mut out = [[0.0f32; 3]; CULL_BLOCK];
+        let chunks = points.positions.chunks(CHUNK).enumerate();
+        for (chunk, positions) in chunks.skip(worker).step_by(workers) {
+            for (block, positions) in positions.chunks(CULL_BLOCK).enumerate() {
+                let out = &mut out[..positions.len()];
+                if project_block(chunk * BLOCKS_PER_CHUNK + block, positions, out) {
+                    let base = chunk * CHUNK + block * CULL_BLOCK;
+                    grid.splat(out, |j, range| {
+                        view.focal_px * footprint_m(base + j) / range
+                    });
+                }
+            }
+        }
+        grid
+    };
+    let grids: Vec<DepthGrid> = (0..workers).into_par_iter().map(splat_share).collect();
+    let mut grids = grids.into_iter();
+    let mut grid = grids.next().expect("at least one worker");
+    for other in grids {
+        grid.merge_min(&other);
+    }
+
+    // Passes 2 and 3: visibility and labels, projecting each block again (cheaper than
+    // keeping 12 bytes per point between the passes).
+    let labeller = MaskReader::new(mask, camera, params.border_erosion_px);
+    let cell_m_per_m = grid.cell_px() / view.focal_px;
+    let tolerance = |row: usize, range: f32| {
+        let cell_m = cell_m_per_m * range;
+        (params.depth_tolerance * (footprint_m(row) + cell_m)).max(params.min_depth_tolerance_m)
+    };
+    let parts: Vec<(Vec<u32>, Vec<Observation>)> = points
+        .positions
+        .par_chunks(CHUNK)
         .enumerate()
-        .for_each(|(chunk, (out, positions))| {
-            let blocks = out.chunks_mut(CULL_BLOCK).zip(positions.chunks(CULL_BLOCK));
-            for (block, (out, positions)) in blocks.enumerate() {
-                // Finite points only: a stray infinite coordinate must not make the block
-                // look unbounded and get its visible points culled.
-                let (lo, hi) = finite_box(positions);
-                if !cone.may_see(lo, hi) {
+        .map(|(chunk, positions)| {
+            let mut visible = Vec::new();
+            let mut observations = Vec::new();
+            let mut out = [[0.0f32; 3]; CULL_BLOCK];
+            for (block, positions) in positions.chunks(CULL_BLOCK).enumerate() {
+                let out = &mut out[..positions.len()];
+                if !project_block(chunk * BLOCKS_PER_CHUNK + block, positions, out) {
                     continue;
                 }
                 let base = chunk * CHUNK + block * CULL_BLOCK;
-                for (j, (slot, p)) in out.iter_mut().zip(positions).enumerate() {
-                    if let Some([u, v, range]) = view.project(*p) {
-                        *slot = [u, v, range];
-                        let footprint_px = view.focal_px * footprint_m(base + j) / range;
-                        grid.splat(u, v, range, footprint_px);
+                for (j, &[u, v, range]) in out.iter().enumerate() {
+                    if range.is_nan() {
+                        continue;
                     }
-                }
-            }
-        });
-
-    // Passes 2 and 3: visibility and labels.
-    let labeller = MaskReader::new(mask, camera, params.border_erosion_px);
-    let tolerance = |i: usize, range: f32| {
-        let cell_m = grid.cell_px() * range / view.focal_px;
-        (params.depth_tolerance * (footprint_m(i) + cell_m)).max(params.min_depth_tolerance_m)
-    };
-    let parts: Vec<(Vec<u32>, Vec<Observation>)> = projected
-        .par_chunks(CHUNK)
-        .enumerate()
-        .map(|(chunk, rows)| {
-            let base = chunk * CHUNK;
-            let mut visible = Vec::new();
-            let mut observations = Vec::new();
-            for (j, &[u, v, range]) in rows.iter().enumerate() {
-                let row = base + j;
-                let front = grid.front(u, v) + tolerance(row, range);
-                if range.is_nan() || front.is_nan() || range > front {
-                    continue;
-                }
-                let point = points.id(row);
-                visible.push(point);
-                let class = labeller.class_at(u, v);
-                if class != 0 {
-                    observations.push(Observation {
-                        point,
-                        class,
-                        view_cos: view.view_cos(points, row, range),
-                        pixels_per_m: view.focal_px / range,
-                    });
+                    let row = base + j;
+                    let front = grid.front(u, v) + tolerance(row, range);
+                    // A NaN front is a cell no splat reached.
+                    if front.is_nan() || range > front {
+                        continue;
+                    }
+                    let point = points.id(row);
+                    visible.push(point);
+                    let class = labeller.class_at(u, v);
+                    if class != 0 {
+                        observations.push(Observation {
+                            point,
+                            class,
+                            view_cos: view.view_cos(points, row, range),
+                            pixels_per_m: view.focal_px / range,
+                        });
+                    }
                 }
             }
             (visible, observations)
@@ -304,6 +365,7 @@ pub fn map_points(
         result.observations.extend(observations);
     }
     result.visible_count = result.visible.iter().map(|w| w.count_ones() as usize).sum();
+
     Ok(result)
 }
 

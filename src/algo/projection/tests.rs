@@ -64,6 +64,7 @@ fn sparse_front_wall_hides_the_back_wall_through_its_gaps() {
         normals: None,
         ids: Some(index.original()),
         origin,
+        bounds: None,
     };
     let slot_params = MappingParams {
         spacing: Spacing::PerPoint(&spacing_by_slot),

@@ -14,7 +14,7 @@
 //!   block's boundary, otherwise the search repeats one level coarser (cells twice as
 //!   large), up to one cell covering the whole grid.
 //! - A radius query scans the 3×3×3 block at the first level whose cells are ≥ the radius.
-//! - Batched k-NN over the cloud's own points ([`SpatialIndex::par_map_knn`]) gathers the
+//! - Batched k-NN over the cloud's own points (`SpatialIndex::par_map_knn`) gathers the
 //!   candidates of a cell's block once for all of that cell's points.
 //!
 //! The cell size defaults to the value that puts about `target_points_per_cell` points
@@ -228,10 +228,12 @@ fn finite_bounds(positions: &[[f32; 3]]) -> Option<([f32; 3], [f32; 3])> {
 /// one sequential pass, for blocks that are already a parallel task's share.
 pub(crate) fn finite_box(positions: &[[f32; 3]]) -> ([f32; 3], [f32; 3]) {
     let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
-    for p in positions.iter().filter(|p| p.iter().all(|c| c.is_finite())) {
+    for p in positions {
+        // Without branches: a point with a non-finite coordinate moves neither bound.
+        let finite = p.iter().all(|c| c.is_finite());
         for a in 0..3 {
-            lo[a] = lo[a].min(p[a]);
-            hi[a] = hi[a].max(p[a]);
+            lo[a] = lo[a].min(if finite { p[a] } else { f32::INFINITY });
+            hi[a] = hi[a].max(if finite { p[a] } else { f32::NEG_INFINITY });
         }
     }
     (lo, hi)

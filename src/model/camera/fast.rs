@@ -58,13 +58,34 @@ impl FastLens {
     /// or outside the safe disk (then only the exact path can decide).
     #[inline]
     pub fn project(&self, x: f32, y: f32, z: f32) -> Option<[f32; 2]> {
+        let (u, v, fast) = self.pixel(x, y, z);
+        fast.then_some([u, v])
+    }
+
+    /// [`Self::project`] for [`LANES`] points at once: the pixels, and whether each lane
+    /// took the fast path (where it did not, its pixel means nothing). Without branches,
+    /// so the compiler evaluates the lanes side by side in vector registers; each lane's
+    /// pixel equals [`Self::project`]'s bit for bit.
+    #[inline]
+    pub fn project_lanes(&self, cam: &[[f32; LANES]; 3]) -> Lanes {
+        let mut out = Lanes::default();
+        let lanes = out.u.iter_mut().zip(&mut out.v).zip(&mut out.fast);
+        let points = cam[0].iter().zip(&cam[1]).zip(&cam[2]);
+        for (((u, v), fast), ((&x, &y), &z)) in lanes.zip(points) {
+            (*u, *v, *fast) = self.pixel(x, y, z);
+        }
+        out
+    }
+
+    /// The distorted pixel of `(x, y, z)` and whether it lies in front of the camera and
+    /// inside the safe disk; computed whatever the answer.
+    #[inline(always)]
+    fn pixel(&self, x: f32, y: f32, z: f32) -> (f32, f32, bool) {
         let inv_z = 1.0 / z;
         let (x, y) = (x * inv_z, y * inv_z);
         let s = x * x + y * y;
-        // Also false for z ≤ 0 (inv_z ≤ 0 is caught below) and NaN.
-        if !(z > 0.0 && s < self.safe_s) {
-            return None;
-        }
+        // Also false for z ≤ 0 and NaN.
+        let fast = z > 0.0 && s < self.safe_s;
         let [n1, n2, n3, n4] = self.num;
         let [d1, d2, d3] = self.den;
         let n = 1.0 + s * (n1 + s * (n2 + s * (n3 + s * n4)));
@@ -79,11 +100,24 @@ impl FastLens {
         let [q1, q2, q3, q4] = self.prism;
         let xd = x * radial + t * gx + s * (q1 + q2 * s);
         let yd = y * radial + t * gy + s * (q3 + q4 * s);
-        Some([
+        (
             self.fx * xd + self.skew * yd + self.cx,
             self.fy * yd + self.cy,
-        ])
+            fast,
+        )
     }
+}
+
+/// Points [`FastLens::project_lanes`] projects together: a width that fills the vector
+/// registers of common CPUs.
+pub(super) const LANES: usize = 8;
+
+/// The pixels of [`LANES`] points and which of them the fast path holds for.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct Lanes {
+    pub u: [f32; LANES],
+    pub v: [f32; LANES],
+    pub fast: [bool; LANES],
 }
 
 /// The largest `s` below the fold radius up to which the Jacobian determinant is positive

@@ -10,7 +10,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::fast::FastLens;
+use super::fast::{FastLens, LANES};
 use super::lens::{Lens, PixelMap};
 use super::{Camera, CameraModel, equirect};
 
@@ -134,6 +134,52 @@ impl Projector {
         (u >= 0.0 && v >= 0.0 && u < self.width as f32 && v < self.height as f32)
             .then_some([u, v, range])
     }
+
+    /// [`Self::project_local_f32`] over a slice: `out[i]` becomes `[u, v, range]` of
+    /// `points[i]`, with a NaN range where the point is not inside the image. Frame cameras
+    /// take the fast path eight points at a time (results equal the one-point call bit
+    /// for bit); `out` must be as long as `points`.
+    pub fn project_local_f32_into(&self, points: &[[f32; 3]], out: &mut [[f32; 3]]) {
+        assert_eq!(points.len(), out.len(), "one output per point");
+        let one = |p: [f32; 3]| self.project_local_f32(p).unwrap_or([0.0, 0.0, f32::NAN]);
+        let Prepared::Frame { fast, .. } = &self.model else {
+            for (o, p) in out.iter_mut().zip(points) {
+                *o = one(*p);
+            }
+            return;
+        };
+        let (r, t) = (&self.rotation_f32, &self.translation_f32);
+        let (width, height) = (self.width as f32, self.height as f32);
+        let mut lanes = points.chunks_exact(LANES);
+        let mut outs = out.chunks_exact_mut(LANES);
+        for (p, o) in lanes.by_ref().zip(outs.by_ref()) {
+            let cam: [[f32; LANES]; 3] = std::array::from_fn(|a| {
+                std::array::from_fn(|i| {
+                    r[a][0] * p[i][0] + r[a][1] * p[i][1] + r[a][2] * p[i][2] + t[a]
+                })
+            });
+            let range: [f32; LANES] = std::array::from_fn(|i| {
+                (cam[0][i] * cam[0][i] + cam[1][i] * cam[1][i] + cam[2][i] * cam[2][i]).sqrt()
+            });
+            let px = fast.project_lanes(&cam);
+            for i in 0..LANES {
+                let (u, v) = (px.u[i], px.v[i]);
+                o[i] = if px.fast[i] {
+                    let inside = u >= 0.0 && v >= 0.0 && u < width && v < height;
+                    if inside {
+                        [u, v, range[i]]
+                    } else {
+                        [0.0, 0.0, f32::NAN]
+                    }
+                } else {
+                    one(p[i])
+                };
+            }
+        }
+        for (o, p) in outs.into_remainder().iter_mut().zip(lanes.remainder()) {
+            *o = one(*p);
+        }
+    }
 }
 
 #[cfg(test)]
@@ -223,6 +269,32 @@ mod tests {
             assert!(visible > 100, "{visible}");
             if cam.model != CameraModel::Equirectangular {
                 assert!(hidden > 100, "{hidden}");
+            }
+        }
+    }
+
+    /// The batched call against the one-point call on points in front of, beside and
+    /// behind each camera, far off-axis included, in a slice no multiple of the lane width.
+    #[test]
+    fn batched_projection_equals_one_point_projection() {
+        let origin = Vector3::new(500_000.0, 4_200_000.0, 100.0);
+        for cam in cameras() {
+            let local = cam.projector().with_origin(&origin);
+            let points: Vec<[f32; 3]> = offsets()
+                .take(3999)
+                .map(|o| [o.x as f32, o.y as f32, o.z as f32])
+                .collect();
+            let mut out = vec![[1.0f32; 3]; points.len()];
+            local.project_local_f32_into(&points, &mut out);
+            let mut inside = 0;
+            for (p, got) in points.iter().zip(&out) {
+                let want = local.project_local_f32(*p).unwrap_or([0.0, 0.0, f32::NAN]);
+                assert_eq!(got.map(f32::to_bits), want.map(f32::to_bits), "{p:?}");
+                inside += usize::from(!got[2].is_nan());
+            }
+            assert!(inside > 100, "{inside}");
+            if cam.model != CameraModel::Equirectangular {
+                assert!(inside < points.len() - 100, "{inside}");
             }
         }
     }
