@@ -16,5 +16,7 @@ pub mod io;
 pub mod model;
 #[cfg(feature = "gpu")]
 pub mod render;
+#[cfg(test)]
+mod test_scratch;
 #[cfg(feature = "app")]
 pub mod ui;

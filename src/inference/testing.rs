@@ -17,7 +17,7 @@ use crate::model::LazyImage;
 pub(super) fn models() -> PathBuf {
     static MODELS: OnceLock<Result<PathBuf, String>> = OnceLock::new();
     let generated = MODELS.get_or_init(|| {
-        let dir = std::env::temp_dir().join(format!("ashlar-test-sam-{}", std::process::id()));
+        let dir = crate::test_scratch::dir("test-sam");
         let python = std::env::var_os("ASHLAR_PYTHON").unwrap_or_else(|| "python3".into());
         let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scripts/make_test_sam.py");
         let output = Command::new(&python).arg(&script).arg(&dir).output();

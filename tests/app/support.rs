@@ -11,9 +11,10 @@ use egui_kittest::{Harness, SnapshotOptions};
 /// Window size of every test (small snapshots).
 pub const SIZE: [f32; 2] = [1024.0, 640.0];
 
-/// A fresh temp folder for this test process and `name`.
+/// A fresh folder for `name` under Cargo's target folder (cleared first, so test runs
+/// do not pile up in the system temp folder).
 pub fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("ashlar-app-{name}-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("ashlar-app-{name}"));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir

@@ -17,12 +17,14 @@ const ANOMALIES: [u16; 4] = [
     class_id::HEALING,
 ];
 
-/// One demo scene per test run (generating it is the slow part), removed at exit by the OS;
-/// shared with the other workflow tests (e.g. `export`).
+/// One demo scene per test run (generating it is the slow part), shared with the other
+/// workflow tests (e.g. `export`); it lives under Cargo's target folder and the next run
+/// replaces it.
 pub fn demo_scene() -> &'static Path {
     static SCENE: OnceLock<PathBuf> = OnceLock::new();
     SCENE.get_or_init(|| {
-        let out = std::env::temp_dir().join(format!("ashlar-cli-demo-{}", std::process::id()));
+        let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("ashlar-cli-demo");
+        let _ = std::fs::remove_dir_all(&out);
         let params = DemoParams {
             out: out.clone(),
             points: 300_000,

@@ -9,7 +9,7 @@ pub struct Scratch(pub PathBuf);
 impl Scratch {
     /// A fresh empty folder unique to this test.
     pub fn new(name: &str) -> Self {
-        let dir = std::env::temp_dir().join(format!("ashlar-cli-{name}-{}", std::process::id()));
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("ashlar-cli-{name}"));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         Self(dir)

@@ -10,8 +10,11 @@ use ashlar::demo::{DemoParams, generate};
 mod util {
     use super::*;
 
+    /// A scratch path under Cargo's target folder, cleared of any earlier run's files.
     pub fn temp(tag: &str) -> PathBuf {
-        std::env::temp_dir().join(format!("ashlar-demo-{tag}-{}", std::process::id()))
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("ashlar-demo-{tag}"));
+        let _ = std::fs::remove_dir_all(&dir);
+        dir
     }
 
     pub fn small(out: PathBuf, seed: u64) -> DemoParams {

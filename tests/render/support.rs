@@ -30,11 +30,13 @@ pub struct Demo {
     pub scene: Scene,
 }
 
-/// Generated once per test binary (deterministic: fixed seed and size).
+/// Generated once per test binary (deterministic: fixed seed and size), under Cargo's
+/// target folder, where the next run replaces it.
 pub fn demo() -> &'static Demo {
     static DEMO: OnceLock<Demo> = OnceLock::new();
     DEMO.get_or_init(|| {
-        let dir = std::env::temp_dir().join(format!("ashlar-render-demo-{}", std::process::id()));
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("ashlar-render-demo");
+        let _ = std::fs::remove_dir_all(&dir);
         let params = DemoParams {
             out: dir.clone(),
             points: 60_000,

@@ -8,9 +8,7 @@ use crate::io::Location;
 use crate::model::Mesh;
 
 fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("ashlar-gltf-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    crate::test_scratch::dir("gltf").join(name)
 }
 
 /// Two triangles of a wall at UTM magnitudes with every optional column.

@@ -6,9 +6,7 @@ use crate::model::labels::class_id::*;
 use crate::model::{ExtraProperty, LabelClass, LabelSet, LabelSource, PointCloud, ScalarArray};
 
 fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("ashlar-las-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    crate::test_scratch::dir("las").join(name)
 }
 
 /// A small cloud at UTM zone 50N magnitudes with every label column filled.

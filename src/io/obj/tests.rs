@@ -2,9 +2,7 @@ use super::*;
 use crate::io::Location;
 
 fn dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("ashlar-obj-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    crate::test_scratch::dir(&format!("obj-{name}"))
 }
 
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {

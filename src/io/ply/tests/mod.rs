@@ -9,11 +9,9 @@ use std::path::PathBuf;
 use super::*;
 use crate::model::{ExtraProperty, LabelSource, PointLabels};
 
-/// A fresh path in this process's temp folder.
+/// A path in the PLY tests' scratch folder.
 pub(super) fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("ashlar-ply-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    crate::test_scratch::dir("ply").join(name)
 }
 
 /// A binary file: header text (`ply` and format line included) then `data`; also returns
