@@ -41,20 +41,32 @@ pub struct DepthGrid {
 impl DepthGrid {
     /// An empty grid covering a `width × height` image with `cell_px` blocks.
     pub fn new(width: u32, height: u32, cell_px: u32) -> Self {
+        let (stride, rows, width, height) = Self::layout(width, height, cell_px);
         let cell = cell_px.max(1);
-        let (width, height) = (
-            width.div_ceil(cell) as usize,
-            height.div_ceil(cell) as usize,
-        );
-        let stride = width + SMALL - 1;
         Self {
-            cells: vec![u32::MAX; stride * (height + SMALL - 1)],
+            cells: vec![u32::MAX; stride * rows],
             stride,
             width,
             height,
             cell_px: cell as f32,
             per_px: 1.0 / cell as f32,
         }
+    }
+
+    /// The size of [`Self::new`]'s grid in bytes, without making it.
+    pub fn bytes_for(width: u32, height: u32, cell_px: u32) -> usize {
+        let (stride, rows, ..) = Self::layout(width, height, cell_px);
+        stride * rows * std::mem::size_of::<u32>()
+    }
+
+    /// `(stride, allocated rows, cells across, cells down)` of a grid.
+    fn layout(width: u32, height: u32, cell_px: u32) -> (usize, usize, usize, usize) {
+        let cell = cell_px.max(1);
+        let (width, height) = (
+            width.div_ceil(cell) as usize,
+            height.div_ceil(cell) as usize,
+        );
+        (width + SMALL - 1, height + SMALL - 1, width, height)
     }
 
     /// Block edge in pixels.

@@ -203,6 +203,9 @@ const CHUNK: usize = 1 << 14;
 /// (in Morton order such a block is a small patch of surface).
 const CULL_BLOCK: usize = 256;
 
+/// Memory the workers' private depth grids may take together.
+const SPLAT_GRIDS_BYTES: usize = 256 << 20;
+
 /// Culling blocks per parallel task.
 const BLOCKS_PER_CHUNK: usize = CHUNK / CULL_BLOCK;
 
@@ -279,8 +282,10 @@ pub fn map_points(
     // Pass 1: project and splat. Each worker splats into a grid of its own (no atomics,
     // no shared cache lines) and takes every `workers`-th chunk, so culled stretches of
     // the cloud are shared out evenly; the grids are merged by `min`, which does not
-    // care about order.
-    let workers = rayon::current_num_threads().max(1);
+    // care about order. Fewer workers than threads when the grids would be big (one-pixel
+    // cells on a large photo are 80 MB each).
+    let grid_bytes = DepthGrid::bytes_for(camera.width, camera.height, cell_px);
+    let workers = rayon::current_num_threads().clamp(1, (SPLAT_GRIDS_BYTES / grid_bytes).max(1));
     let splat_share = |worker: usize| {
         let mut grid = DepthGrid::new(camera.width, camera.height, cell_px);
         let mut out = [[0.0f32; 3]; CULL_BLOCK];

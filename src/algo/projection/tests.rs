@@ -294,3 +294,48 @@ fn block_bounds_ignore_non_finite_points() {
         "no finite point: inverted box"
     );
 }
+
+/// Each worker splats into a depth grid of its own and the grids are merged: what an image
+/// sees and labels must not depend on how many workers there are. The front wall comes
+/// first in cloud order, so with several workers it lands in another grid than most of
+/// the back wall it hides.
+#[test]
+fn mapping_does_not_depend_on_the_thread_count() {
+    let mut rng = Rng::new(5);
+    let front = centered_plane(1.0, 5.0, 0.02, &mut rng);
+    let back = centered_plane(1.5, 6.0, 0.01, &mut rng);
+    let origin = Vector3::new(512_345.0, 4_401_234.0, 321.0);
+    let cloud = cloud_at(origin, [front, back].concat());
+    let camera = pinhole_at(origin, 1000, 1000.0);
+    let pixels: Vec<u16> = (0..1000 * 1000)
+        .map(|i| if i % 1000 < 500 { 2 } else { 3 })
+        .collect();
+    let mask = ClassMask {
+        width: 1000,
+        height: 1000,
+        pixels: &pixels,
+    };
+    let params = MappingParams {
+        spacing: Spacing::Uniform(0.01),
+        ..MappingParams::default()
+    };
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| map_image(&cloud, &camera, &mask, &params).unwrap())
+    };
+    let single = run(1);
+    let hidden = cloud.len() - single.visible_count;
+    assert!(single.visible_count > 10_000 && hidden > 10_000, "{hidden}");
+    for threads in [2, 3] {
+        let got = run(threads);
+        assert!(
+            got == single,
+            "{threads} threads: {} visible, {} with one",
+            got.visible_count,
+            single.visible_count
+        );
+    }
+}
