@@ -1,8 +1,10 @@
 //! Scratch folders for unit tests that write files.
 //!
-//! A folder is named after its purpose only (no process id), and emptied the first time a
-//! test process asks for it, so each run replaces the previous run's files instead of
-//! leaving another copy in the system temp folder.
+//! A folder is named after its purpose only (no process id) and lives under the build's
+//! target folder (`target/tmp`, found from the test binary's path, where Cargo puts
+//! integration tests' scratch files too); it is emptied the first time a test process
+//! asks for it, so each run replaces the previous run's files instead of leaving another
+//! copy in the system temp folder.
 
 use std::collections::HashSet;
 use std::path::PathBuf;

@@ -25,7 +25,6 @@ const LANES: usize = 8;
 const SMALL: usize = 3;
 
 /// Front ranges over a grid of square pixel blocks.
-#[derive(Clone)]
 pub struct DepthGrid {
     /// `stride × (height + SMALL − 1)` range bits: spare columns and rows on the far
     /// sides let a small footprint be written as a whole square.
@@ -102,7 +101,8 @@ impl DepthGrid {
         let mut half = [0.0f32; LANES];
         let mut pixel = [[0.0f32; LANES]; 2];
         for (i, &[u, v, range]) in points.iter().enumerate() {
-            half[i] = 0.5 * footprint_px(i, range);
+            // NaN or negative footprints cover the point's own cell only.
+            half[i] = (0.5 * footprint_px(i, range)).max(0.0);
             (pixel[0][i], pixel[1][i]) = (u, v);
         }
         let last = [self.width as i32 - 1, self.height as i32 - 1];
@@ -111,11 +111,11 @@ impl DepthGrid {
             for i in 0..LANES {
                 let c = pixel[axis][i];
                 // Bounded so that `center ± reach` cannot overflow off the image.
-                let center = (c * self.per_px).min(1e9) as i32;
+                let center = (c * self.per_px).clamp(-1e9, 1e9) as i32;
                 let reach = MAX_SPLAT_CELLS;
                 let lo = (((c - half[i]) * self.per_px).max(0.0) as i32).max(center - reach);
                 let hi = (((c + half[i]) * self.per_px) as i32).min(center + reach);
-                // A NaN pixel could leave lo past hi; it then covers one cell.
+                // A NaN pixel can leave lo past hi; it then covers one cell.
                 let hi = hi.clamp(0, last[axis]);
                 out[i][2 * axis] = lo.clamp(0, last[axis]).min(hi);
                 out[i][2 * axis + 1] = hi;
@@ -236,24 +236,28 @@ mod tests {
         }
         let [mut grid, other] = grids;
         grid.merge_min(&other);
+        // The rule, drawn point by point into a plain grid.
         let (cols, rows) = (width.div_ceil(cell) as i64, height.div_ceil(cell) as i64);
         let c = cell as f32;
+        let mut want = vec![f32::NAN; (cols * rows) as usize];
+        for ([u, v, range], f) in all.iter().filter(|(p, _)| !p[2].is_nan()) {
+            let reach = |p: f32, len: i64| {
+                let own = (p / c).floor() as i64;
+                let lo = ((p - f / 2.0) / c).floor() as i64;
+                let hi = ((p + f / 2.0) / c).floor() as i64;
+                lo.max(own - 16).max(0)..=hi.min(own + 16).min(len - 1)
+            };
+            for y in reach(*v, rows) {
+                for x in reach(*u, cols) {
+                    let cell = &mut want[(y * cols + x) as usize];
+                    *cell = cell.min(*range);
+                }
+            }
+        }
         let mut touched = 0;
         for y in 0..rows {
             for x in 0..cols {
-                let want = all
-                    .iter()
-                    .filter(|([u, v, range], f)| {
-                        let reach = |p: f32, i: i64| {
-                            let own = (p / c).floor() as i64;
-                            let lo = ((p - f / 2.0) / c).floor() as i64;
-                            let hi = ((p + f / 2.0) / c).floor() as i64;
-                            (lo..=hi).contains(&i) && (i - own).abs() <= 16
-                        };
-                        !range.is_nan() && reach(*u, x) && reach(*v, y)
-                    })
-                    .map(|(p, _)| p[2])
-                    .fold(f32::NAN, f32::min);
+                let want = want[(y * cols + x) as usize];
                 let (u, v) = ((x as f32 + 0.5) * c, (y as f32 + 0.5) * c);
                 let got = grid.front(u, v);
                 if want.is_nan() {

@@ -76,7 +76,8 @@ pub struct MappingPoints<'a> {
     pub ids: Option<&'a [u32]>,
     /// The cloud's origin (world = origin + local).
     pub origin: nalgebra::Vector3<f64>,
-    /// The culling blocks' bounds of `positions`, when the caller maps several images of
+    /// The culling blocks' bounds of `positions` ([`CullBounds::of`] these very
+    /// positions: only their count is checked), when the caller maps several images of
     /// the same points; `None` finds them per call.
     pub bounds: Option<&'a CullBounds>,
 }
@@ -282,10 +283,14 @@ pub fn map_points(
     // Pass 1: project and splat. Each worker splats into a grid of its own (no atomics,
     // no shared cache lines) and takes every `workers`-th chunk, so culled stretches of
     // the cloud are shared out evenly; the grids are merged by `min`, which does not
-    // care about order. Fewer workers than threads when the grids would be big (one-pixel
-    // cells on a large photo are 80 MB each).
+    // care about order. No more workers than chunks, and fewer than threads when the grids
+    // would be big (one-pixel cells on a large photo are 80 MB each): a call takes up to
+    // SPLAT_GRIDS_BYTES of grids.
     let grid_bytes = DepthGrid::bytes_for(camera.width, camera.height, cell_px);
-    let workers = rayon::current_num_threads().clamp(1, (SPLAT_GRIDS_BYTES / grid_bytes).max(1));
+    let workers = rayon::current_num_threads()
+        .min(SPLAT_GRIDS_BYTES / grid_bytes)
+        .min(count.div_ceil(CHUNK))
+        .max(1);
     let splat_share = |worker: usize| {
         let mut grid = DepthGrid::new(camera.width, camera.height, cell_px);
         let mut out = [[0.0f32; 3]; CULL_BLOCK];
@@ -310,7 +315,7 @@ pub fn map_points(
         grid.merge_min(&other);
     }
 
-    // Passes 2 and 3: visibility and labels, projecting each block again (cheaper than
+    // Pass 2: visibility and labels, projecting each block again (cheaper than
     // keeping 12 bytes per point between the passes).
     let labeller = MaskReader::new(mask, camera, params.border_erosion_px);
     let cell_m_per_m = grid.cell_px() / view.focal_px;

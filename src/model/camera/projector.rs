@@ -278,6 +278,7 @@ mod tests {
     #[test]
     fn batched_projection_equals_one_point_projection() {
         let origin = Vector3::new(500_000.0, 4_200_000.0, 100.0);
+        let mut exact_total = 0;
         for cam in cameras() {
             let local = cam.projector().with_origin(&origin);
             let points: Vec<[f32; 3]> = offsets()
@@ -286,17 +287,41 @@ mod tests {
                 .collect();
             let mut out = vec![[1.0f32; 3]; points.len()];
             local.project_local_f32_into(&points, &mut out);
-            let mut inside = 0;
+            // Points inside the image, by the path the lens takes for them.
+            let (mut fast_lanes, mut exact_lanes) = (0, 0);
             for (p, got) in points.iter().zip(&out) {
                 let want = local.project_local_f32(*p).unwrap_or([0.0, 0.0, f32::NAN]);
                 assert_eq!(got.map(f32::to_bits), want.map(f32::to_bits), "{p:?}");
-                inside += usize::from(!got[2].is_nan());
+                if !got[2].is_nan() {
+                    let fast = match &local.model {
+                        Prepared::Frame { fast, .. } => {
+                            let r = &local.rotation_f32;
+                            let t = &local.translation_f32;
+                            let cam: [f32; 3] = std::array::from_fn(|a| {
+                                r[a][0] * p[0] + r[a][1] * p[1] + r[a][2] * p[2] + t[a]
+                            });
+                            fast.project(cam[0], cam[1], cam[2]).is_some()
+                        }
+                        Prepared::Equirectangular => false,
+                    };
+                    *if fast {
+                        &mut fast_lanes
+                    } else {
+                        &mut exact_lanes
+                    } += 1;
+                }
             }
+            let inside = fast_lanes + exact_lanes;
             assert!(inside > 100, "{inside}");
             if cam.model != CameraModel::Equirectangular {
                 assert!(inside < points.len() - 100, "{inside}");
+                assert!(fast_lanes > 100, "{:?}: {fast_lanes} fast", cam.model);
+                exact_total += exact_lanes;
             }
         }
+        // The folding lens reaches into the image beyond its safe disk: there, lanes fall
+        // back to the exact path.
+        assert!(exact_total > 10, "{exact_total}");
     }
 
     /// The `f32` path against the exact `f64` one on a 97 × 65 grid over the whole image
