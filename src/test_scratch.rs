@@ -14,7 +14,14 @@ use std::sync::Mutex;
 /// the process's tests.
 pub(crate) fn dir(name: &str) -> PathBuf {
     static EMPTIED: Mutex<Option<HashSet<String>>> = Mutex::new(None);
-    let dir = std::env::temp_dir().join("ashlar-unit-tests").join(name);
+    // The test binary is `target/<profile>/deps/<name>`.
+    let target = std::env::current_exe()
+        .ok()
+        .and_then(|exe| Some(exe.parent()?.parent()?.parent()?.join("tmp")));
+    let dir = target
+        .unwrap_or_else(std::env::temp_dir)
+        .join("ashlar-unit-tests")
+        .join(name);
     let mut emptied = EMPTIED.lock().unwrap_or_else(|e| e.into_inner());
     if emptied
         .get_or_insert_with(HashSet::new)
