@@ -375,7 +375,6 @@ pub fn map_points(
         result.observations.extend(observations);
     }
     result.visible_count = result.visible.iter().map(|w| w.count_ones() as usize).sum();
-
     Ok(result)
 }
 
