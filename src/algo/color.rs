@@ -120,7 +120,7 @@ mod tests {
         let mut t = (6.0f32 / 29.0).powi(3);
         while t < 1.2 {
             let (fast, exact) = (cbrt_positive(t), t.cbrt());
-            // Within 3 ulp (f32 rounding of the Halley steps).
+            // Within a relative 4e-7 (f32 rounding of the Halley steps).
             assert!(
                 (fast - exact).abs() <= 4e-7 * exact,
                 "{t}: {fast} vs {exact}"

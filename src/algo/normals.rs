@@ -338,6 +338,17 @@ mod tests {
         );
         assert_eq!(with_spacing.spacing, index.local_spacing_by_slot(4));
         assert_eq!(with_spacing.normals, result.normals);
+        // Also when the spacing needs more neighbours than the normals: the normals still
+        // use only their k nearest.
+        let (k, spacing_k) = (6, 10);
+        let params = |spacing_k| NormalParams {
+            k,
+            orientation: Orientation::TowardsPoint(viewpoint),
+            spacing_k,
+        };
+        let wide = estimate_normals(&index, &params(spacing_k));
+        assert_eq!(wide.spacing, index.local_spacing_by_slot(spacing_k));
+        assert_eq!(wide.normals, estimate_normals(&index, &params(0)).normals);
     }
 
     #[test]

@@ -135,7 +135,7 @@ impl<'a> State<'a> {
             Normals::SlotOrder(n) => Cow::Borrowed(n),
         };
         let colors = input.colors.map(|c| index.to_slot_order(c));
-        let lab_at = |slot: usize| colors.as_ref().map(|c| srgb_to_lab(c[slot]));
+        let lab_at = |slot: usize| lab_in(colors.as_deref(), slot);
         let open_per_cell: Vec<u32> = (0..index.cell_count())
             .into_par_iter()
             .map(|id| index.cell_slots(id).filter(|&s| open[s]).count() as u32)
@@ -231,8 +231,7 @@ impl<'a> State<'a> {
             .collect()
     }
 
-    /// Runs one wave from the frontier: the points it adds as (slot, class, confidence),
-    /// ascending slot.
+    /// Runs one wave from the frontier: the points it adds ([`Joined`]), ascending slot.
     pub(super) fn expand(&mut self, index: &SpatialIndex, params: &GrowingParams) -> Vec<Joined> {
         let radius = params.radius_m();
         if self.frontier.is_empty() || radius.is_nan() || radius <= 0.0 {
@@ -305,7 +304,7 @@ impl<'a> State<'a> {
     }
 
     /// Judges the open points of run `run` against the frontier members in reach: the
-    /// points that join, as (slot, class, confidence), ascending slot.
+    /// points that join ([`Joined`]), ascending slot.
     fn claim_run(
         &self,
         index: &SpatialIndex,
@@ -414,9 +413,7 @@ impl<'a> State<'a> {
 
     /// The colour of `slot` (zero without colours, where every ΔE is 0).
     fn lab_of(&self, slot: usize) -> Lab {
-        self.colors
-            .as_ref()
-            .map_or([0.0; 3], |colors| srgb_to_lab(colors[slot]))
+        lab_in(self.colors.as_deref(), slot).unwrap_or_default()
     }
 
     /// The colour candidates are compared with for `class` (zero without colours).
@@ -448,6 +445,11 @@ impl<'a> State<'a> {
         }
         self.classes.iter_mut().for_each(ClassState::update_means);
     }
+}
+
+/// The CIELAB colour of `slot` in slot-ordered `colors`, if there are colours.
+fn lab_in(colors: Option<&[[u8; 3]]>, slot: usize) -> Option<Lab> {
+    colors.map(|c| srgb_to_lab(c[slot]))
 }
 
 /// Points a run should hold on average: smaller runs make the per-run bookkeeping (block

@@ -3,7 +3,7 @@
 //! The fine cells of a level-`j` cell are one contiguous run of cell numbers (Morton
 //! order), so a hash table from the level-`j` key to the run's number answers
 //! [`super::SpatialIndex::cell_ids`] without its two binary searches over all cell keys —
-//! region growing asks it 27 times per frontier run and wave. Runs are numbered in Morton
+//! region growing looks up each run's 3×3×3 block of runs in it once. Runs are numbered in Morton
 //! order, so ascending runs hold ascending slots.
 
 use std::ops::Range;

@@ -118,9 +118,7 @@ impl SpatialIndex {
 
     /// The axis-aligned box of fine cell `id` (local metres).
     pub(crate) fn cell_box(&self, id: usize) -> ([f32; 3], [f32; 3]) {
-        let c = morton::decode(self.cell_keys[id]);
-        let lo: [f32; 3] = std::array::from_fn(|a| self.min[a] + c[a] as f32 * self.cell_size);
-        (lo, lo.map(|x| x + self.cell_size))
+        self.level_box(id, 0)
     }
 
     /// The axis-aligned box of the level-`level` cell holding fine cell `id`.
