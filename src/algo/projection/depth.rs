@@ -74,11 +74,17 @@ impl DepthGrid {
     }
 
     /// Records projected points (`[u, v, range]` with the pixel inside the image, a NaN
-    /// range for points not in it) whose footprints in pixels `footprint_px(i, range)`
-    /// gives: each cell a point's footprint square touches keeps the smallest range.
-    pub fn splat(&mut self, points: &[[f32; 3]], footprint_px: impl Fn(usize, f32) -> f32) {
-        for (group, points) in points.chunks(LANES).enumerate() {
-            let spans = self.spans(points, |i, range| footprint_px(group * LANES + i, range));
+    /// range for points not in it) with footprints of `footprint_px[i]` pixels: each cell
+    /// a point's footprint square touches keeps the smallest range.
+    pub fn splat(&mut self, points: &[[f32; 3]], footprint_px: &[f32]) {
+        assert_eq!(points.len(), footprint_px.len(), "one footprint per point");
+        for (points, footprint) in points.chunks(LANES).zip(footprint_px.chunks(LANES)) {
+            // NaN or negative footprints cover the point's own cell only.
+            let mut half = [0.0f32; LANES];
+            for (h, &f) in half.iter_mut().zip(footprint) {
+                *h = (0.5 * f).max(0.0);
+            }
+            let spans = self.spans(points, &half);
             for (&[x0, x1, y0, y1], &[_, _, range]) in spans.iter().zip(points) {
                 if !range.is_nan() {
                     self.splat_cells([x0, x1, y0, y1].map(|c| c as usize), range.to_bits());
@@ -88,37 +94,32 @@ impl DepthGrid {
     }
 
     /// The cells `[x0, x1, y0, y1]` (inclusive) the footprints of up to [`LANES`] points
-    /// cover, without branches so the lanes are computed side by side. Along each axis
-    /// the footprint `[c − f/2, c + f/2]` px reaches at most [`MAX_SPLAT_CELLS`] cells
-    /// from the point's own and is clamped into the grid; for a pixel `c ≥ 0` (inside the
-    /// image) truncation is the floor, and below zero the clamp gives 0 either way.
+    /// of half-sides `half` (≥ 0) cover. Along each axis the footprint `[c − f/2, c + f/2]`
+    /// px reaches at most [`MAX_SPLAT_CELLS`] cells from the point's own and is clamped
+    /// into the grid. Computed in `f32` without branches or float-to-int casts (Rust's
+    /// saturating casts do not vectorise), so the lanes run side by side: cell numbers are
+    /// clamped to `[0, CELL_LIMIT]` (a NaN becomes 0), floored exactly (below 2²²), and
+    /// read off as integers from the bits of `k + 2²³`. Pixels left of or above the image
+    /// count as 0; a point outside the image still covers only cells inside the grid.
     #[inline]
-    fn spans(
-        &self,
-        points: &[[f32; 3]],
-        footprint_px: impl Fn(usize, f32) -> f32,
-    ) -> [[i32; 4]; LANES] {
-        let mut half = [0.0f32; LANES];
+    fn spans(&self, points: &[[f32; 3]], half: &[f32; LANES]) -> [[i32; 4]; LANES] {
+        let reach = MAX_SPLAT_CELLS as f32;
+        let last = [self.width as f32 - 1.0, self.height as f32 - 1.0];
         let mut pixel = [[0.0f32; LANES]; 2];
-        for (i, &[u, v, range]) in points.iter().enumerate() {
-            // NaN or negative footprints cover the point's own cell only.
-            half[i] = (0.5 * footprint_px(i, range)).max(0.0);
+        for (i, &[u, v, _]) in points.iter().enumerate() {
             (pixel[0][i], pixel[1][i]) = (u, v);
         }
-        let last = [self.width as i32 - 1, self.height as i32 - 1];
         let mut out = [[0i32; 4]; LANES];
         for axis in 0..2 {
             for i in 0..LANES {
                 let c = pixel[axis][i];
-                // Bounded so that `center ± reach` cannot overflow off the image.
-                let center = (c * self.per_px).clamp(-1e9, 1e9) as i32;
-                let reach = MAX_SPLAT_CELLS;
-                let lo = (((c - half[i]) * self.per_px).max(0.0) as i32).max(center - reach);
-                let hi = (((c + half[i]) * self.per_px) as i32).min(center + reach);
-                // A NaN pixel can leave lo past hi; it then covers one cell.
-                let hi = hi.clamp(0, last[axis]);
-                out[i][2 * axis] = lo.clamp(0, last[axis]).min(hi);
-                out[i][2 * axis + 1] = hi;
+                let center = floor(cells(c * self.per_px));
+                let lo = floor(cells((c - half[i]) * self.per_px)).max(center - reach);
+                let hi = floor(cells((c + half[i]) * self.per_px))
+                    .min(center + reach)
+                    .min(last[axis]);
+                out[i][2 * axis] = int(lo.min(last[axis]).min(hi)) as i32;
+                out[i][2 * axis + 1] = int(hi) as i32;
             }
         }
         out
@@ -168,13 +169,66 @@ impl DepthGrid {
     }
 }
 
+/// Largest cell number [`cells`] lets through: far beyond any grid, below 2²² so that
+/// [`floor`] is exact.
+const CELL_LIMIT: f32 = 4_000_000.0;
+
+/// 2²³: adding it to a float in `[0, 2²²)` leaves an integer in the mantissa.
+const TWO_23: f32 = 8_388_608.0;
+
+/// A cell number clamped to `[0, CELL_LIMIT]`, NaN to 0.
+#[inline]
+#[expect(
+    clippy::manual_clamp,
+    reason = "`clamp` would keep a NaN; `max` turns it into 0"
+)]
+fn cells(x: f32) -> f32 {
+    x.max(0.0).min(CELL_LIMIT)
+}
+
+/// `⌊x⌋` for `x` in `[0, 2²²)`, from adding and removing 2²³ (which rounds to nearest).
+#[inline]
+fn floor(x: f32) -> f32 {
+    let nearest = (x + TWO_23) - TWO_23;
+    nearest - if nearest > x { 1.0 } else { 0.0 }
+}
+
+/// The integer `k` (in `[0, 2²²)`) as a `u32`, read off the bits of `k + 2²³`.
+#[inline]
+fn int(k: f32) -> u32 {
+    (k + TWO_23).to_bits() - TWO_23.to_bits()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    /// The cast-free floor and integer read-off agree with `f32::floor` and `as u32` on
+    /// integers, their neighbours one ulp away, halves, and values up to the limit.
+    #[test]
+    fn float_floor_and_int_are_exact_below_the_limit() {
+        let mut values = vec![0.0f32, 0.25, 0.5, 0.75, 1.0, 1.5, 2.5, CELL_LIMIT];
+        for k in [1u32, 2, 3, 7, 255, 1024, 65_535, 1_000_001, 3_999_999] {
+            let k = k as f32;
+            values.extend([k, k.next_down(), k.next_up(), k + 0.5, k - 0.5]);
+        }
+        let mut seed = 3u64;
+        for _ in 0..100_000 {
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            values.push((seed >> 40) as f32 / (1u64 << 24) as f32 * CELL_LIMIT);
+        }
+        for x in values {
+            assert_eq!(floor(x), x.floor(), "floor({x})");
+            assert_eq!(int(x.floor()), x.floor() as u32, "int({x})");
+        }
+        assert_eq!(cells(f32::NAN), 0.0);
+        assert_eq!(cells(-3.0), 0.0);
+        assert_eq!(cells(f32::INFINITY), CELL_LIMIT);
+    }
+
     /// Splats one point.
     fn splat(grid: &mut DepthGrid, u: f32, v: f32, range: f32, footprint_px: f32) {
-        grid.splat(&[[u, v, range]], |_, _| footprint_px);
+        grid.splat(&[[u, v, range]], &[footprint_px]);
     }
 
     #[test]
@@ -230,8 +284,8 @@ mod tests {
                     ([u, v, range], footprint)
                 })
                 .collect();
-            let pixels: Vec<[f32; 3]> = points.iter().map(|p| p.0).collect();
-            grids[block % 2].splat(&pixels, |i, _| points[i].1);
+            let (pixels, footprints): (Vec<[f32; 3]>, Vec<f32>) = points.iter().copied().unzip();
+            grids[block % 2].splat(&pixels, &footprints);
             all.extend(points);
         }
         let [mut grid, other] = grids;

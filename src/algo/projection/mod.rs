@@ -294,15 +294,18 @@ pub fn map_points(
     let splat_share = |worker: usize| {
         let mut grid = DepthGrid::new(camera.width, camera.height, cell_px);
         let mut out = [[0.0f32; 3]; CULL_BLOCK];
+        let mut footprint_px = [0.0f32; CULL_BLOCK];
         let chunks = points.positions.chunks(CHUNK).enumerate();
         for (chunk, positions) in chunks.skip(worker).step_by(workers) {
             for (block, positions) in positions.chunks(CULL_BLOCK).enumerate() {
                 let out = &mut out[..positions.len()];
                 if project_block(chunk * BLOCKS_PER_CHUNK + block, positions, out) {
                     let base = chunk * CHUNK + block * CULL_BLOCK;
-                    grid.splat(out, |j, range| {
-                        view.focal_px * footprint_m(base + j) / range
-                    });
+                    let footprint_px = &mut footprint_px[..out.len()];
+                    for (j, (f, &[_, _, range])) in footprint_px.iter_mut().zip(&*out).enumerate() {
+                        *f = view.focal_px * footprint_m(base + j) / range;
+                    }
+                    grid.splat(out, footprint_px);
                 }
             }
         }
