@@ -39,6 +39,8 @@ mod wave;
 
 use std::ops::ControlFlow;
 
+use rayon::prelude::*;
+
 use super::spatial_index::SpatialIndex;
 use crate::model::{LabelSource, PointLabels};
 
@@ -232,19 +234,12 @@ pub fn grow_regions(
         result.waves += 1;
         result.grown += added.len();
         added_points.clear();
-        for &wave::Joined {
-            slot,
-            class,
-            confidence,
-            ..
-        } in &added
-        {
-            let i = index.original()[slot as usize] as usize;
-            labels.class[i] = class;
-            labels.source[i] = LabelSource::Grown;
-            labels.confidence[i] = confidence;
-            added_points.push(i as u32);
-        }
+        added_points.par_extend(
+            added
+                .par_iter()
+                .map(|join| index.original()[join.slot as usize]),
+        );
+        write_joins(labels, &added_points, &added);
         state.commit(index, &added);
         result.class_counts = state.class_counts();
         let report = WaveProgress {
@@ -259,6 +254,37 @@ pub fn grow_regions(
         }
     }
     Ok(result)
+}
+
+/// Writes a wave's joins (`joins[k]` is cloud point `points[k]`) into `labels`. The cloud
+/// is split into one range per thread; each task scans the whole wave and writes only
+/// the points of its range, so the random writes run side by side.
+fn write_joins(labels: &mut PointLabels, points: &[u32], joins: &[wave::Joined]) {
+    let part = labels
+        .class
+        .len()
+        .div_ceil(rayon::current_num_threads())
+        .max(1);
+    labels
+        .class
+        .par_chunks_mut(part)
+        .zip(labels.source.par_chunks_mut(part))
+        .zip(labels.confidence.par_chunks_mut(part))
+        .enumerate()
+        .for_each(|(k, ((class, source), confidence))| {
+            let start = k * part;
+            for (&point, join) in points.iter().zip(joins) {
+                let Some(j) = (point as usize)
+                    .checked_sub(start)
+                    .filter(|&j| j < class.len())
+                else {
+                    continue;
+                };
+                class[j] = join.class;
+                source[j] = LabelSource::Grown;
+                confidence[j] = join.confidence;
+            }
+        });
 }
 
 #[cfg(test)]

@@ -5,11 +5,12 @@
 //! reach a candidate lies in the 3×3×3 block of runs around the candidate's run. Each
 //! task owns one such run: it collects the frontier members of the block within `r` of
 //! the run's open cells, then, fine cell by fine cell, the members within `r` of that
-//! cell. A candidate asks the classes whose colour it passes, closest colour first, and
-//! takes the first class one of whose members accepts it geometrically — so a candidate
-//! that joins costs a few tests, not one per member in reach, and no two tasks ever
-//! judge the same candidate (no shared claims, no atomics). Runs are processed and their
-//! results concatenated in Morton order, which is ascending slot order.
+//! cell. A candidate first finds the classes one of whose members accepts it
+//! geometrically (each class's search stops at its first accepting member); only if there
+//! is one is its colour converted to CIELAB, and it joins the class of closest colour
+//! within that class's threshold. No two tasks ever judge the same candidate (no shared
+//! claims, no atomics). Runs are processed and their results concatenated in Morton
+//! order, which is ascending slot order.
 
 use std::borrow::Cow;
 use std::ops::Range;
@@ -113,7 +114,9 @@ pub(super) struct Joined {
 struct Scratch {
     block: Vec<Member>,
     near: Members,
-    passing: Vec<(u64, usize)>,
+    /// Per class of `near`: whether one of its members accepts the candidate
+    /// geometrically.
+    accepting: Vec<bool>,
 }
 
 impl<'a> State<'a> {
@@ -368,7 +371,7 @@ impl<'a> State<'a> {
             let Scratch {
                 block,
                 near,
-                passing,
+                accepting,
             } = scratch;
             near.fill(block, |m| {
                 box_gap2(m.position, cell_lo, cell_hi) <= criteria.radius2
@@ -377,22 +380,34 @@ impl<'a> State<'a> {
                 continue;
             }
             for slot in index.cell_slots(id).filter(|&s| self.open[s]) {
+                // Geometry first: most candidates (57 % on the benchmark) have no member
+                // in reach that accepts them, and then need no colour at all.
+                let (q, nq) = (positions[slot], self.normals[slot]);
+                accepting.clear();
+                accepting.extend(
+                    near.runs
+                        .iter()
+                        .map(|(_, members)| near.any_accepts(members.clone(), q, nq, criteria)),
+                );
+                if !accepting.contains(&true) {
+                    continue;
+                }
+                // Of the classes that accept it, the closest colour within the class's
+                // threshold wins, then the lowest class id.
                 let lab = self.lab_of(slot);
-                passing.clear();
-                for (k, (class, _)) in near.runs.iter().enumerate() {
+                let mut best: Option<(u64, u16)> = None;
+                for ((class, _), _) in near.runs.iter().zip(&*accepting).filter(|(_, ok)| **ok) {
                     let state = &self.classes[usize::from(*class)];
                     let de2 = delta_e76_squared(lab, self.mean_lab(state));
-                    if de2 <= state.max_delta_e * state.max_delta_e {
-                        passing.push((u64::from(de2.to_bits()) << 16 | u64::from(state.id), k));
+                    let key = u64::from(de2.to_bits()) << 16 | u64::from(state.id);
+                    if de2 <= state.max_delta_e * state.max_delta_e
+                        && best.is_none_or(|(b, _)| key < b)
+                    {
+                        best = Some((key, *class));
                     }
                 }
-                passing.sort_unstable();
-                let (q, nq) = (positions[slot], self.normals[slot]);
-                let winner = passing
-                    .iter()
-                    .find(|&&(_, k)| near.any_accepts(near.runs[k].1.clone(), q, nq, criteria));
-                if let Some(&(key, k)) = winner {
-                    let state = &self.classes[usize::from(near.runs[k].0)];
+                if let Some((key, class)) = best {
+                    let state = &self.classes[usize::from(class)];
                     let delta_e = f32::from_bits((key >> 16) as u32).sqrt();
                     let confidence = if self.colors.is_some() && state.max_delta_e > 0.0 {
                         (1.0 - delta_e / state.max_delta_e).clamp(0.0, 1.0)
