@@ -288,20 +288,23 @@ fn waves_are_reported_cancellable_and_deterministic() {
     })
     .unwrap();
     assert_eq!(again, full, "same input, same labels");
-    let mut serial = PointLabels::unlabeled(scene.positions.len());
-    start(&mut serial);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .unwrap();
-    pool.install(|| {
-        let index = scene.index();
-        grow_regions(&index, &scene.input(), &mut serial, &params(), |_| {
-            ControlFlow::Continue(())
-        })
-        .unwrap()
-    });
-    assert_eq!(serial, full, "one thread, same labels");
+    // Labels are written per thread's range of the cloud: any thread count gives the same.
+    for threads in [1, 3] {
+        let mut other = PointLabels::unlabeled(scene.positions.len());
+        start(&mut other);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let index = scene.index();
+            grow_regions(&index, &scene.input(), &mut other, &params(), |_| {
+                ControlFlow::Continue(())
+            })
+            .unwrap()
+        });
+        assert_eq!(other, full, "{threads} threads, same labels");
+    }
 
     let mut cut = PointLabels::unlabeled(scene.positions.len());
     start(&mut cut);
