@@ -25,10 +25,14 @@ use crate::algo::spatial_index::{LevelCells, SpatialIndex};
 /// Marks a class id that does not grow.
 const NOT_GROWING: u16 = u16::MAX;
 
+/// Seeds per task when the classes' starting sums are taken.
+const SEED_CHUNK: usize = 1 << 16;
+
 /// Marks a run without frontier members in the current wave.
 const NO_GROUP: u32 = u32::MAX;
 
 /// Running statistics of one growing class.
+#[derive(Clone)]
 struct ClassState {
     id: u16,
     count: usize,
@@ -50,6 +54,17 @@ impl ClassState {
         }
         for (sum, x) in self.normal_sum.iter_mut().zip(normal) {
             *sum += f64::from(x);
+        }
+    }
+
+    /// Adds the sums of `part`, the same class's over other points.
+    fn merge(&mut self, part: &ClassState) {
+        self.count += part.count;
+        for (sum, x) in self.lab_sum.iter_mut().zip(part.lab_sum) {
+            *sum += x;
+        }
+        for (sum, x) in self.normal_sum.iter_mut().zip(part.normal_sum) {
+            *sum += x;
         }
     }
 
@@ -184,22 +199,44 @@ impl<'a> State<'a> {
                 });
             }
         }
-        let mut frontier = Vec::new();
-        for (slot, &c) in class.iter().enumerate() {
-            let ci = class_index[usize::from(c)];
-            if ci != NOT_GROWING {
-                classes[usize::from(ci)].add(lab_at(slot), normals[slot]);
-                frontier.push(slot as u32);
-            }
+        // The seeds are the first frontier. Their sums are taken over fixed chunks and
+        // added up in chunk order, so they do not depend on the thread count.
+        let class_of = |slot: u32| class_index[usize::from(class[slot as usize])];
+        let frontier: Vec<u32> = (0..class.len() as u32)
+            .into_par_iter()
+            .filter(|&slot| class_of(slot) != NOT_GROWING)
+            .collect();
+        let parts: Vec<Vec<ClassState>> = frontier
+            .par_chunks(SEED_CHUNK)
+            .map(|chunk| {
+                let mut part = classes.clone();
+                for &slot in chunk {
+                    let ci = usize::from(class_of(slot));
+                    part[ci].add(lab_at(slot as usize), normals[slot as usize]);
+                }
+                part
+            })
+            .collect();
+        for part in &parts {
+            classes.iter_mut().zip(part).for_each(|(c, p)| c.merge(p));
         }
         classes.iter_mut().for_each(ClassState::update_means);
         if colors.is_some() {
+            let parts: Vec<Vec<f64>> = frontier
+                .par_chunks(SEED_CHUNK)
+                .map(|chunk| {
+                    let mut spread2 = vec![0.0f64; classes.len()];
+                    for &slot in chunk {
+                        let ci = usize::from(class_of(slot));
+                        let lab = lab_at(slot as usize).unwrap_or_default();
+                        spread2[ci] += f64::from(delta_e76_squared(lab, classes[ci].mean_lab));
+                    }
+                    spread2
+                })
+                .collect();
             let mut spread2 = vec![0.0f64; classes.len()];
-            for &slot in &frontier {
-                let ci = usize::from(class_index[usize::from(class[slot as usize])]);
-                let lab = lab_at(slot as usize).unwrap_or_default();
-                let de2 = delta_e76_squared(lab, classes[ci].mean_lab);
-                spread2[ci] += f64::from(de2);
+            for part in parts {
+                spread2.iter_mut().zip(part).for_each(|(sum, x)| *sum += x);
             }
             for (c, sum) in classes.iter_mut().zip(spread2) {
                 let spread = (sum / c.count.max(1) as f64).sqrt() as f32;
@@ -474,11 +511,14 @@ const MIN_POINTS_PER_RUN: usize = 48;
 /// The runs growth works on: cells of the first level at least `radius` wide that hold
 /// [`MIN_POINTS_PER_RUN`] points on average.
 fn run_level(index: &SpatialIndex, radius: f32) -> LevelCells {
-    let mut levels = index.level_cells(index.level_for_radius(radius));
-    while levels.run_count() > 1 && index.len() < MIN_POINTS_PER_RUN * levels.run_count() {
-        levels = index.level_cells(levels.level() + 1);
+    let mut level = index.level_for_radius(radius);
+    loop {
+        let runs = index.level_cell_count(level);
+        if runs <= 1 || index.len() >= MIN_POINTS_PER_RUN * runs {
+            return index.level_cells(level);
+        }
+        level += 1;
     }
-    levels
 }
 
 /// The occupied runs of every run's 3×3×3 block, flattened, and where each run's list

@@ -47,6 +47,15 @@ impl LevelCells {
 }
 
 impl SpatialIndex {
+    /// Number of occupied level-`level` cells, counted without building [`LevelCells`]
+    /// (which hashes every one of them).
+    pub(crate) fn level_cell_count(&self, level: u32) -> usize {
+        let shift = 3 * level.min(morton::BITS);
+        self.cell_keys
+            .chunk_by(|a, b| a >> shift == b >> shift)
+            .count()
+    }
+
     /// Prepares [`LevelCells`] for `level`.
     pub(crate) fn level_cells(&self, level: u32) -> LevelCells {
         let shift = 3 * level.min(morton::BITS);
@@ -100,13 +109,14 @@ mod tests {
             let cells = index.level_cells(level);
             assert_eq!(cells.level(), level);
             let dims = (6.0 / 0.2) as u32 >> level;
-            let mut found = 0;
+            let (mut found, mut occupied) = (0, 0);
             for z in 0..=dims {
                 for y in 0..=dims {
                     for x in 0..=dims {
                         // Empty runs may sit anywhere; only their emptiness matters.
                         let want = Some(index.cell_ids(level, [x, y, z])).filter(|r| !r.is_empty());
                         found += want.as_ref().map_or(0, |r| r.len());
+                        occupied += usize::from(want.is_some());
                         let got = cells.run([x, y, z]).map(|run| cells.cells(run));
                         assert_eq!(got, want, "level {level} {x} {y} {z}");
                         for id in got.into_iter().flatten() {
@@ -119,6 +129,8 @@ mod tests {
                 }
             }
             assert_eq!(found, index.cell_count());
+            assert_eq!(cells.run_count(), occupied);
+            assert_eq!(index.level_cell_count(level), occupied);
             let runs: usize = (0..cells.run_count()).map(|r| cells.cells(r).len()).sum();
             assert_eq!(runs, index.cell_count());
         }
