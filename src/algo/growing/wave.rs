@@ -132,6 +132,8 @@ struct Scratch {
     /// Per class of `near`: whether one of its members accepts the candidate
     /// geometrically.
     accepting: Vec<bool>,
+    /// The run's cells with open points, with their boxes.
+    open_cells: Vec<(usize, ([f32; 3], [f32; 3]))>,
 }
 
 impl<'a> State<'a> {
@@ -354,14 +356,17 @@ impl<'a> State<'a> {
         scratch: &mut Scratch,
     ) -> Vec<Joined> {
         let positions = index.sorted_positions();
-        let open_cells = || {
+        // The run's cells with open points, and their boxes (found once: each is a
+        // Morton decode).
+        scratch.open_cells.clear();
+        scratch.open_cells.extend(
             self.levels
                 .cells(run)
                 .filter(|&id| self.open_per_cell[id] > 0)
-        };
+                .map(|id| (id, index.cell_box(id))),
+        );
         let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
-        for id in open_cells() {
-            let (cell_lo, cell_hi) = index.cell_box(id);
+        for &(_, (cell_lo, cell_hi)) in &scratch.open_cells {
             for a in 0..3 {
                 lo[a] = lo[a].min(cell_lo[a]);
                 hi[a] = hi[a].max(cell_hi[a]);
@@ -403,13 +408,13 @@ impl<'a> State<'a> {
         scratch.block.sort_unstable_by_key(|m| m.class);
 
         let mut joined = Vec::new();
-        for id in open_cells() {
-            let (cell_lo, cell_hi) = index.cell_box(id);
-            let Scratch {
-                block,
-                near,
-                accepting,
-            } = scratch;
+        let Scratch {
+            block,
+            near,
+            accepting,
+            open_cells,
+        } = scratch;
+        for &(id, (cell_lo, cell_hi)) in &*open_cells {
             near.fill(block, |m| {
                 box_gap2(m.position, cell_lo, cell_hi) <= criteria.radius2
             });
