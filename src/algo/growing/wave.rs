@@ -133,8 +133,11 @@ struct Scratch {
     /// geometrically.
     accepting: Vec<bool>,
     /// The run's cells with open points, with their boxes.
-    open_cells: Vec<(usize, ([f32; 3], [f32; 3]))>,
+    open_cells: Vec<(usize, CellBox)>,
 }
+
+/// An axis-aligned box `(lo, hi)`, local metres.
+type CellBox = ([f32; 3], [f32; 3]);
 
 impl<'a> State<'a> {
     pub(super) fn new(
