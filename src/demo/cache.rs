@@ -3,12 +3,12 @@
 //! the same scene, and a cached copy is as good as the original).
 //!
 //! The cache is `$XDG_CACHE_HOME/ashlar/demo/` (else `$HOME/.cache/ashlar/demo/`), one
-//! folder per parameter set, written atomically by the generator; a folder that exists
-//! is therefore complete and is reused.
+//! folder per generator revision and parameter set, written atomically by the generator; a
+//! folder that exists is therefore complete and is reused.
 
 use std::path::{Path, PathBuf};
 
-use super::{DemoError, DemoParams, Progress, generate};
+use super::{DemoError, DemoParams, GENERATOR_REVISION, Progress, generate};
 use crate::model::SceneSource;
 
 /// The per-user cache root: `$XDG_CACHE_HOME/ashlar`, else `$HOME/.cache/ashlar`.
@@ -41,7 +41,7 @@ pub fn scene_folder(
             height,
         } => {
             let out = cache_root.join("demo").join(format!(
-                "seed{seed}-{points}pts-{images}img-{width}x{height}"
+                "r{GENERATOR_REVISION}-seed{seed}-{points}pts-{images}img-{width}x{height}"
             ));
             if !out.join("scene.json").is_file() {
                 let params = DemoParams {

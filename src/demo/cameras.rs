@@ -13,16 +13,24 @@
 //! 12 m on the inner side), 7–11 m above the walkway, and looks at a point on the wall (shifted towards the
 //! bridge for outer views), with seeded jitter of position, target and roll. Views near
 //! φ = 0 and π look along the wall, where merlons hide each other.
+//!
+//! No view from above sees the bridge's vault (intrados), so a flight of
+//! [`ARCH_VIEW_FROM`] or more photos takes its last one under the arch instead of on the
+//! ellipse, as a bridge inspection does: low, just outside the opening, looking up into
+//! the vault. The other views stay where the ellipse of `N` puts them.
 
 use nalgebra::Vector3;
 
-use super::params::Layout;
-use super::rng::stream;
+use super::rng::{SplitMix64, stream};
+use super::site::Site;
 use super::wall::WallFrame;
 use crate::model::{Camera, CameraModel, OpencvIntrinsics, Pose};
 
 /// Stream tag of camera jitter.
 const TAG_CAMERAS: u64 = 0x4341_4D53;
+
+/// Flights of this many photos or more take their last one under the bridge's arch.
+pub const ARCH_VIEW_FROM: usize = 8;
 
 /// A view with the sensor it was taken with.
 #[derive(Clone, Debug, PartialEq)]
@@ -62,13 +70,17 @@ pub fn rational_intrinsics(width: u32, height: u32) -> OpencvIntrinsics {
 }
 
 /// The `count` views of the flight.
-pub fn plan_views(layout: &Layout, count: usize, width: u32, height: u32, seed: u64) -> Vec<View> {
+pub fn plan_views(site: &Site, count: usize, width: u32, height: u32, seed: u64) -> Vec<View> {
+    let layout = &site.layout;
     let frame = WallFrame::new(layout);
     let mid = 0.5 * layout.length();
     let walkway = layout.body_height;
     (0..count)
         .map(|k| {
             let mut rng = stream(seed, TAG_CAMERAS, k as u64);
+            if count >= ARCH_VIEW_FROM && k + 1 == count {
+                return arch_view(site, width, height, &mut rng);
+            }
             let phi =
                 std::f64::consts::TAU * (k as f64 + 0.5) / count as f64 + rng.range(-0.05, 0.05);
             let (c, s) = (phi.cos(), phi.sin());
@@ -101,4 +113,24 @@ pub fn plan_views(layout: &Layout, count: usize, width: u32, height: u32, seed: 
             }
         })
         .collect()
+}
+
+/// The view under the bridge's arch: 1 m above the ground, 2 m outside the opening on the
+/// outer side, looking up at the middle of the vault past its crown.
+fn arch_view(site: &Site, width: u32, height: u32, rng: &mut SplitMix64) -> View {
+    let bridge = &site.bridge;
+    let x = rng.range(-0.3, 0.3);
+    let mut eye = bridge.to_world(x, 0.5 * bridge.depth + 2.0, 0.0);
+    eye.z = site.terrain.height_at(&eye) + 1.0 + rng.range(-0.1, 0.1);
+    let crown = bridge.springing + 0.8 * bridge.radius;
+    let target = bridge.to_world(x + rng.range(-0.2, 0.2), rng.range(-0.3, 0.3), crown);
+    View {
+        camera: Camera {
+            width,
+            height,
+            model: CameraModel::Opencv(drone_intrinsics(width, height)),
+            camera_from_world: Pose::look_at(eye, target, Vector3::z()),
+        },
+        sensor: 1,
+    }
 }

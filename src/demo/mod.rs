@@ -12,8 +12,8 @@
 //! From that one triangle mesh ([`site::Site`]) the generator derives everything with
 //! exact ground truth:
 //! the mesh (GLB, per-triangle class and instance), a noisy point cloud with uneven
-//! density (PLY; labels in a separate GT file), oblique drone photos through real lens
-//! distortion with class and instance masks rendered through the same rays
+//! density (PLY; labels in a separate GT file), oblique drone photos (and one under the
+//! arch, [`cameras`]) through real lens distortion with class and instance masks rendered through the same rays
 //! ([`render`]), cameras (COLMAP text and `cameras.json`) and the merlon table
 //! ([`ground_truth`]). World frame: metres, z up, right-handed. Class ids and colours are
 //! [`crate::model::LabelSet::heritage_default`]; the labelling rule is in [`patches`].
@@ -59,6 +59,11 @@ use crate::io::FormatError;
 use crate::model::CameraModel;
 use crate::model::camera::UnprojectError;
 use render::{RayMap, RenderedView, render_view};
+
+/// Revision of the generator's output: raised whenever the same parameters start giving a
+/// different scene, so that copies cached by an older Ashlar are not taken for this one's.
+/// (2: a flight of eight photos or more takes its last one under the arch.)
+pub const GENERATOR_REVISION: u32 = 2;
 
 /// Direction towards the sun (azimuth −60°, elevation 40°), lighting the outer face.
 pub fn sun_direction() -> Vector3<f64> {
@@ -170,7 +175,7 @@ pub fn generate(
     report(progress, Stage::Geometry, 0, 1);
     let site = site::Site::build(params.seed);
     let views = cameras::plan_views(
-        &site.layout,
+        &site,
         params.images,
         params.width,
         params.height,

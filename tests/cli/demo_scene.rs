@@ -136,9 +136,10 @@ fn projected_labels_do_not_see_through_occluders() {
 fn growth_from_three_images_adds_correct_points() {
     // Seed 002 labels a few photos chosen to cover the object. These three (IMG_0004 from
     // the outer side, IMG_0007 with the wide lens from the inner side along the wall,
-    // IMG_0009 from the inner side) together see every anomaly patch that any photo of
-    // this scene sees; they are the three whose projected labels cover the most anomaly
-    // points of all 220 triples. A patch none of them sees can only be reached by growth.
+    // IMG_0009 from the inner side) see every anomaly patch except the vault's, which only
+    // the photo under the arch (IMG_0012) sees; their projected labels cover the third
+    // most anomaly points of all 220 triples (the two ahead give a lower mIoU after
+    // growing). A patch none of them sees can only be reached by growth.
     let dir = Scratch::new("demo-three");
     let masks = masks_of(&dir, &["IMG_0004", "IMG_0007", "IMG_0009"]);
     let (projected, _) = propagate(&dir, &masks, &["--no-grow"]);
@@ -187,10 +188,8 @@ fn all_images_label_most_anomaly_points() {
         .sum::<f64>()
         / 4.0;
     println!("{table}anomaly mIoU {miou:.3}");
-    // Issue target 0.97; measured 0.967. A lichen patch on the vault soffit (7.5 % of the
-    // lichen points) is hidden from every photo and surrounded by stone, so nothing can
-    // label it: lichen IoU is at most 0.925 here (BENCHMARKS.md, "Propagation accuracy").
-    assert!(miou >= 0.96, "anomaly mIoU {miou:.3}");
+    // Issue target 0.97; measured 0.987 (BENCHMARKS.md, "Propagation accuracy").
+    assert!(miou >= 0.97, "anomaly mIoU {miou:.3}");
     assert!(iou(&pred, &truth, class_id::STONE) >= 0.9);
 }
 

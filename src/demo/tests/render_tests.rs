@@ -22,7 +22,7 @@ fn scene() -> &'static (Vec<Camera>, Vec<RenderedView>, PointCloud) {
     static SCENE: OnceLock<(Vec<Camera>, Vec<RenderedView>, PointCloud)> = OnceLock::new();
     SCENE.get_or_init(|| {
         let site = site();
-        let views = plan_views(&site.layout, VIEWS, 800, 600, site.seed);
+        let views = plan_views(site, VIEWS, 800, 600, site.seed);
         let shadow = ShadowMap::new(&site.mesh, sun_direction());
         let cameras: Vec<Camera> = views.iter().map(|v| v.camera.clone()).collect();
         let rendered = cameras
@@ -295,6 +295,45 @@ fn masks_hold_only_known_classes_and_present_merlons() {
         assert!(
             classes.contains(&c),
             "class {c} never rendered: {classes:?}"
+        );
+    }
+}
+
+#[test]
+fn a_full_flight_sees_every_patch() {
+    // Every anomaly patch must be in some photo of the default flight, or no method could
+    // label it from the photos; the vault is seen only from the view under the arch.
+    let site = site();
+    let views = plan_views(site, 12, 400, 300, site.seed);
+    let shadow = ShadowMap::new(&site.mesh, sun_direction());
+    let cloud = sample_cloud(site, 60_000, &mut |_| {});
+    let rendered: Vec<RenderedView> = views
+        .iter()
+        .enumerate()
+        .map(|(k, v)| {
+            let map = RayMap::new(&v.camera).unwrap();
+            render_view(site, &v.camera, &map, &shadow, k as u64)
+        })
+        .collect();
+    for patch in &site.patches {
+        let members: Vec<usize> = (0..cloud.len())
+            .filter(|&i| {
+                cloud.labels.class[i] == patch.class && patch.contains(&cloud.world_position(i))
+            })
+            .collect();
+        let seen = members.iter().any(|&i| {
+            let p = cloud.world_position(i);
+            views.iter().zip(&rendered).any(|(v, r)| {
+                opencv_project(&v.camera, &p)
+                    .and_then(|(uv, z)| pixel_of(&v.camera, uv).map(|px| visible(r, px, z)))
+                    .unwrap_or(false)
+            })
+        });
+        assert!(
+            members.is_empty() || seen,
+            "patch \"{}\" ({} points) is in no photo",
+            patch.note,
+            members.len()
         );
     }
 }
