@@ -71,8 +71,12 @@ pub struct BenchReport {
 pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let dir = args.scene.clone().unwrap_or_else(|| {
         std::env::temp_dir().join(format!(
-            "ashlar-bench-{}-{}x{}-{}",
-            args.points, args.size.0, args.size.1, args.images
+            "ashlar-bench-r{}-{}-{}x{}-{}",
+            crate::demo::GENERATOR_REVISION,
+            args.points,
+            args.size.0,
+            args.size.1,
+            args.images
         ))
     });
     let mut report = BenchReport {

@@ -69,7 +69,8 @@ pub fn rational_intrinsics(width: u32, height: u32) -> OpencvIntrinsics {
     }
 }
 
-/// The `count` views of the flight.
+/// The `count` views of the flight (the last under the arch when there are
+/// [`ARCH_VIEW_FROM`] or more).
 pub fn plan_views(site: &Site, count: usize, width: u32, height: u32, seed: u64) -> Vec<View> {
     let layout = &site.layout;
     let frame = WallFrame::new(layout);
@@ -116,7 +117,8 @@ pub fn plan_views(site: &Site, count: usize, width: u32, height: u32, seed: u64)
 }
 
 /// The view under the bridge's arch: 1 m above the ground, 2 m outside the opening on the
-/// outer side, looking up at the middle of the vault past its crown.
+/// outer side, looking up into the vault at a point 0.8 R above the springing, halfway
+/// through it.
 fn arch_view(site: &Site, width: u32, height: u32, rng: &mut SplitMix64) -> View {
     let bridge = &site.bridge;
     let x = rng.range(-0.3, 0.3);
