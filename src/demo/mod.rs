@@ -65,6 +65,12 @@ use render::{RayMap, RenderedView, render_view};
 /// (2: a flight of eight photos or more takes its last one under the arch.)
 pub const GENERATOR_REVISION: u32 = 2;
 
+/// Whether the demo scene of `revision` with `images` photos is this generator's scene
+/// with the same parameters (revision 1 differs only in the last of eight or more photos).
+pub fn same_scene_as_revision(revision: u32, images: usize) -> bool {
+    revision == GENERATOR_REVISION || (revision == 1 && images < cameras::ARCH_VIEW_FROM)
+}
+
 /// Direction towards the sun (azimuth −60°, elevation 40°), lighting the outer face.
 pub fn sun_direction() -> Vector3<f64> {
     let (az, el) = ((-60f64).to_radians(), 40f64.to_radians());

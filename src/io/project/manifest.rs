@@ -8,6 +8,7 @@ use std::path::{Component, Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::demo::{GENERATOR_REVISION, same_scene_as_revision};
 use crate::io::FormatError;
 use crate::model::{GrowthSettings, LabelSet, SceneSource};
 
@@ -61,7 +62,16 @@ pub enum SceneEntry {
         width: u32,
         /// Photo height.
         height: u32,
+        /// The demo generator's revision when saved ([`GENERATOR_REVISION`]); manifests
+        /// from before this field are revision 1.
+        #[serde(default = "first_demo_revision")]
+        revision: u32,
     },
+}
+
+/// The revision of manifests written before demo entries named one.
+fn first_demo_revision() -> u32 {
+    1
 }
 
 /// One annotated image.
@@ -118,6 +128,7 @@ impl SceneEntry {
                 images,
                 width,
                 height,
+                revision: GENERATOR_REVISION,
             },
         })
     }
@@ -140,6 +151,7 @@ impl SceneEntry {
                 images,
                 width,
                 height,
+                ..
             } => SceneSource::Demo {
                 seed,
                 points,
@@ -179,7 +191,22 @@ pub fn read(path: &Path) -> Result<Manifest, FormatError> {
             ));
         }
     }
-    serde_json::from_str(&text).map_err(json_error)
+    let manifest: Manifest = serde_json::from_str(&text).map_err(json_error)?;
+    if let SceneEntry::Demo {
+        images, revision, ..
+    } = manifest.scene
+        && !same_scene_as_revision(revision, images)
+    {
+        return Err(FormatError::file(
+            path,
+            format!(
+                "made on the demo scene of generator revision {revision}; with {images} \
+                 photos, this Ashlar's demo (revision {GENERATOR_REVISION}) has different \
+                 photos, so the project's masks would not match them"
+            ),
+        ));
+    }
+    Ok(manifest)
 }
 
 /// Whether `path` is a JSON file that declares itself an Ashlar project (of any

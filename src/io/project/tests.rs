@@ -134,6 +134,26 @@ fn demo_sources_and_unusual_stems() {
     );
     save_project(&path, &project).unwrap();
     assert_eq!(load_project(&path).unwrap(), project);
+    // Demo entries name the generator revision. One of before the field (revision 1)
+    // loads when its photos are those of today's generator (fewer than eight), and is
+    // refused, naming the revisions, when they are not.
+    let json = path.join("project.json");
+    let manifest = std::fs::read_to_string(&json).unwrap();
+    let current = format!("\"revision\": {}", crate::demo::GENERATOR_REVISION);
+    assert!(manifest.contains(&current), "{manifest}");
+    let old = manifest
+        .lines()
+        .filter(|l| !l.contains("\"revision\""))
+        .collect::<Vec<_>>()
+        .join("\n")
+        .replace("\"height\": 48,", "\"height\": 48");
+    std::fs::write(&json, &old).unwrap();
+    assert_eq!(load_project(&path).unwrap(), project);
+    std::fs::write(&json, old.replace("\"images\": 3", "\"images\": 12")).unwrap();
+    let err = load_project(&path).unwrap_err();
+    assert!(err.reason.contains("revision 1"), "{err}");
+    assert!(err.to_string().contains("project.json"), "{err}");
+    save_project(&path, &project).unwrap();
     project
         .image_annotations
         .insert("../evil".into(), ImageAnnotation::empty(2, 2));
