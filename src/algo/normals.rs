@@ -87,12 +87,9 @@ pub fn estimate_normals_by_slot(index: &SpatialIndex, params: &NormalParams) -> 
     let (mut by_slot, spacing): (Vec<[f32; 3]>, Vec<f32>) = if spacing_k == 0 {
         (index.par_map_knn(k, |_, n| normal_of(n)), Vec::new())
     } else {
-        index
-            .par_map_knn(k.max(spacing_k + 1), |slot, n| {
-                (normal_of(n), spacing_of(slot, n, spacing_k))
-            })
-            .into_par_iter()
-            .unzip()
+        index.par_map_knn_pair(k.max(spacing_k + 1), |slot, n| {
+            (normal_of(n), spacing_of(slot, n, spacing_k))
+        })
     };
     orient(index, &mut by_slot, params.orientation);
     let degenerate = by_slot.par_iter().filter(|n| **n == [0.0; 3]).count();

@@ -63,6 +63,9 @@ pub struct BenchReport {
     pub write_secs: f64,
     /// Peak resident memory of the process, bytes per point.
     pub peak_bytes_per_point: f64,
+    /// The class masks' share of that peak, bytes per point (the memory target
+    /// is per point *plus* the image buffers).
+    pub mask_bytes_per_point: f64,
     /// Threads used.
     pub threads: usize,
 }
@@ -109,7 +112,17 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     };
     report.points = cloud.len();
     cloud.normals = None;
-    let masks = read_mask_dir(&dir.join("gt/masks"), &scene, &scene.labels)?;
+    let mut masks = read_mask_dir(&dir.join("gt/masks"), &scene, &scene.labels)?;
+    // Only the class masks are mapped; the instance masks would stay resident unused
+    // (10 B/point for two 20 MP photos over 8 M points).
+    for m in &mut masks {
+        m.instances = None;
+    }
+    let mask_bytes: usize = masks
+        .iter()
+        .filter_map(|m| m.classes.as_ref())
+        .map(|c| std::mem::size_of_val(c.values.as_slice()))
+        .sum();
     let images = super::propagate::masked_images(&scene, &masks, false);
     let mut params = PropagateParams::default();
     params.growing.gsd_m = gsd_m as f32;
@@ -132,6 +145,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let _ = std::fs::remove_file(&out);
     report.peak_bytes_per_point =
         peak_rss_bytes().unwrap_or(0) as f64 / report.points.max(1) as f64;
+    report.mask_bytes_per_point = mask_bytes as f64 / report.points.max(1) as f64;
 
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
@@ -180,8 +194,8 @@ fn table(r: &BenchReport) -> String {
     );
     out += &format!("write PLY           {:8.3} s\n", r.write_secs);
     out += &format!(
-        "peak memory         {:8.1} B/point\n",
-        r.peak_bytes_per_point
+        "peak memory         {:8.1} B/point ({:.1} of them the masks)\n",
+        r.peak_bytes_per_point, r.mask_bytes_per_point
     );
     out
 }

@@ -257,21 +257,37 @@ impl SpatialIndex {
         T: Send + Default + Clone,
         F: Fn(usize, &[SlotNeighbor]) -> T + Sync,
     {
+        self.par_map_knn_pair(k, |slot, n| (f(slot, n), ())).0
+    }
+
+    /// [`Self::par_map_knn`] for an `f` with two results, returned as two columns in slot
+    /// order. Each is written in place: no column of pairs to split afterwards (which
+    /// would hold both columns' memory twice).
+    pub(crate) fn par_map_knn_pair<T, U, F>(&self, k: usize, f: F) -> (Vec<T>, Vec<U>)
+    where
+        T: Send + Default + Clone,
+        U: Send + Default + Clone,
+        F: Fn(usize, &[SlotNeighbor]) -> (T, U) + Sync,
+    {
         const CELLS_PER_TASK: usize = 64;
         let task_cells = |task: usize| {
             task * CELLS_PER_TASK..((task + 1) * CELLS_PER_TASK).min(self.cell_keys.len())
         };
         // Each task owns the consecutive slots of its cells and writes their results in
         // place: no per-task vectors to concatenate (a second copy of the output).
-        let mut results = vec![T::default(); self.len()];
+        let mut results = (
+            vec![T::default(); self.len()],
+            vec![U::default(); self.len()],
+        );
         let mut parts = Vec::new();
-        let mut rest = results.as_mut_slice();
+        let mut rest = (results.0.as_mut_slice(), results.1.as_mut_slice());
         for task in 0..self.cell_keys.len().div_ceil(CELLS_PER_TASK) {
             let cells = task_cells(task);
             let len = (self.cell_start[cells.end] - self.cell_start[cells.start]) as usize;
-            let (part, tail) = std::mem::take(&mut rest).split_at_mut(len);
-            parts.push(part);
-            rest = tail;
+            let (part_a, tail_a) = std::mem::take(&mut rest.0).split_at_mut(len);
+            let (part_b, tail_b) = std::mem::take(&mut rest.1).split_at_mut(len);
+            parts.push((part_a, part_b));
+            rest = (tail_a, tail_b);
         }
         parts.into_par_iter().enumerate().for_each(|(task, out)| {
             let cells = task_cells(task);
@@ -328,7 +344,7 @@ impl SpatialIndex {
                     if !exact {
                         self.knn_slots(q, k, &mut best);
                     }
-                    out[slot - first_slot] = f(slot, &best);
+                    (out.0[slot - first_slot], out.1[slot - first_slot]) = f(slot, &best);
                 }
             }
         });
