@@ -35,6 +35,10 @@ pub(crate) use levels::LevelCells;
 pub use query::Neighbor;
 pub(crate) use query::SlotNeighbor;
 
+/// Most tasks [`SpatialIndex::to_cloud_order`] splits its output into: each one reads
+/// every slot, so more tasks only add reading.
+const MAX_SCATTER_TASKS: usize = 8;
+
 /// How to build a [`SpatialIndex`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct IndexParams {
@@ -61,7 +65,6 @@ pub struct SpatialIndex {
     top_level: u32,
     positions: Vec<[f32; 3]>,
     original: Vec<u32>,
-    rank: Vec<u32>,
     cell_keys: Vec<u64>,
     cell_start: Vec<u32>,
     cell_of_slot: Vec<u32>,
@@ -91,10 +94,6 @@ impl SpatialIndex {
             .par_iter()
             .map(|&i| positions[i as usize])
             .collect();
-        let mut rank = vec![0u32; original.len()];
-        for (slot, &i) in original.iter().enumerate() {
-            rank[i as usize] = slot as u32;
-        }
         let mut cell_keys = Vec::new();
         let mut cell_start = Vec::new();
         let mut cell_of_slot = Vec::with_capacity(keyed.len());
@@ -113,7 +112,6 @@ impl SpatialIndex {
             top_level: 32 - (dims - 1).leading_zeros(),
             positions: sorted_positions,
             original,
-            rank,
             table: CellTable::new(&cell_keys),
             cell_keys,
             cell_start,
@@ -151,11 +149,6 @@ impl SpatialIndex {
         &self.original
     }
 
-    /// The slot of each cloud index.
-    pub fn rank(&self) -> &[u32] {
-        &self.rank
-    }
-
     /// Reorders a per-point column from cloud order into slot order.
     pub fn to_slot_order<T: Copy + Send + Sync>(&self, values: &[T]) -> Vec<T> {
         self.original
@@ -165,8 +158,34 @@ impl SpatialIndex {
     }
 
     /// Reorders a per-slot column back into cloud order.
+    ///
+    /// The index keeps no cloud index → slot map (4 B/point for as long as it lives):
+    /// each task owns one range of cloud indices, scans every slot and writes the values
+    /// whose point falls in its range.
     pub fn to_cloud_order<T: Copy + Send + Sync>(&self, values: &[T]) -> Vec<T> {
-        self.rank.par_iter().map(|&s| values[s as usize]).collect()
+        assert_eq!(values.len(), self.original.len(), "one value per slot");
+        let Some(&first) = values.first() else {
+            return Vec::new();
+        };
+        let mut out = vec![first; values.len()];
+        let part = values
+            .len()
+            .div_ceil(rayon::current_num_threads().min(MAX_SCATTER_TASKS))
+            .max(1);
+        out.par_chunks_mut(part)
+            .enumerate()
+            .for_each(|(task, range)| {
+                let start = task * part;
+                for (&i, &value) in self.original.iter().zip(values) {
+                    if let Some(cell) = (i as usize)
+                        .checked_sub(start)
+                        .and_then(|j| range.get_mut(j))
+                    {
+                        *cell = value;
+                    }
+                }
+            });
+        out
     }
 
     /// Per-point local spacing in slot order: the mean distance to the `k` nearest other

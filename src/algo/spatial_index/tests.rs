@@ -130,8 +130,9 @@ fn orders_are_inverse_permutations_and_cells_are_sized_from_density() {
     let mut rng = Rng::new(5);
     let points = jittered_plane(3.0, 3.0, 0.0, 0.01, &mut rng);
     let index = SpatialIndex::build(&points, &IndexParams::default());
+    let mut seen = vec![false; points.len()];
     for (slot, &i) in index.original().iter().enumerate() {
-        assert_eq!(index.rank()[i as usize] as usize, slot);
+        assert!(!std::mem::replace(&mut seen[i as usize], true), "{i} twice");
         assert_eq!(index.sorted_positions()[slot], points[i as usize]);
     }
     let occupancy = points.len() as f32 / index.cell_count() as f32;
@@ -139,9 +140,16 @@ fn orders_are_inverse_permutations_and_cells_are_sized_from_density() {
     let spacing = index.mean_spacing(2000);
     // Jittered grid with step 1 cm: nearest neighbour between 0.4 and 1 step.
     assert!((0.004..0.01).contains(&spacing), "spacing {spacing}");
-    let cloud_order: Vec<u32> =
-        index.to_cloud_order(&index.to_slot_order(&(0..points.len() as u32).collect::<Vec<_>>()));
-    assert!(cloud_order.iter().enumerate().all(|(i, &v)| i as u32 == v));
+    // Back to cloud order, split into 1 to 3 ranges of cloud indices (one per thread).
+    let ids: Vec<u32> = (0..points.len() as u32).collect();
+    for threads in 1..=3 {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let cloud_order = pool.install(|| index.to_cloud_order(&index.to_slot_order(&ids)));
+        assert_eq!(cloud_order, ids, "{threads} threads");
+    }
 }
 
 #[test]
