@@ -16,6 +16,7 @@ pub mod normals;
 pub mod outliers;
 pub mod projection;
 pub mod propagate;
+mod scatter;
 pub mod segment;
 pub mod spatial_index;
 pub mod summary;

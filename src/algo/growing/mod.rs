@@ -41,6 +41,7 @@ use std::ops::ControlFlow;
 
 use rayon::prelude::*;
 
+use super::scatter;
 use super::spatial_index::SpatialIndex;
 use crate::model::{LabelSource, PointLabels};
 
@@ -256,33 +257,21 @@ pub fn grow_regions(
     Ok(result)
 }
 
-/// Writes a wave's joins (`joins[k]` is cloud point `points[k]`) into `labels`. The cloud
-/// is split into one range per thread; each task scans the whole wave and writes only
-/// the points of its range, so the random writes run side by side.
+/// Writes a wave's joins (`joins[k]` is cloud point `points[k]`) into `labels`, one range
+/// of the cloud per task ([`scatter`]), so the random writes run side by side.
 fn write_joins(labels: &mut PointLabels, points: &[u32], joins: &[wave::Joined]) {
-    let part = labels
-        .class
-        .len()
-        .div_ceil(rayon::current_num_threads())
-        .max(1);
+    let part = scatter::part_len(labels.class.len());
     labels
         .class
         .par_chunks_mut(part)
         .zip(labels.source.par_chunks_mut(part))
         .zip(labels.confidence.par_chunks_mut(part))
         .enumerate()
-        .for_each(|(k, ((class, source), confidence))| {
-            let start = k * part;
-            for (&point, join) in points.iter().zip(joins) {
-                let Some(j) = (point as usize)
-                    .checked_sub(start)
-                    .filter(|&j| j < class.len())
-                else {
-                    continue;
-                };
-                class[j] = join.class;
+        .for_each(|(task, ((class, source), confidence))| {
+            for (k, j) in scatter::in_part(points, task * part, class.len()) {
+                class[j] = joins[k].class;
                 source[j] = LabelSource::Grown;
-                confidence[j] = join.confidence;
+                confidence[j] = joins[k].confidence;
             }
         });
 }

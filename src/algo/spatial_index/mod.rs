@@ -35,10 +35,6 @@ pub(crate) use levels::LevelCells;
 pub use query::Neighbor;
 pub(crate) use query::SlotNeighbor;
 
-/// Most tasks [`SpatialIndex::to_cloud_order`] splits its output into: each one reads
-/// every slot, so more tasks only add reading.
-const MAX_SCATTER_TASKS: usize = 8;
-
 /// How to build a [`SpatialIndex`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct IndexParams {
@@ -159,30 +155,21 @@ impl SpatialIndex {
 
     /// Reorders a per-slot column back into cloud order.
     ///
-    /// The index keeps no cloud index → slot map (4 B/point for as long as it lives):
-    /// each task owns one range of cloud indices, scans every slot and writes the values
-    /// whose point falls in its range.
+    /// The index keeps no cloud index → slot map (4 B/point for as long as it lives): the
+    /// values are scattered through the slot → cloud index map, one range of cloud
+    /// indices per task ([`super::scatter`]).
     pub fn to_cloud_order<T: Copy + Send + Sync>(&self, values: &[T]) -> Vec<T> {
         assert_eq!(values.len(), self.original.len(), "one value per slot");
         let Some(&first) = values.first() else {
             return Vec::new();
         };
         let mut out = vec![first; values.len()];
-        let part = values
-            .len()
-            .div_ceil(rayon::current_num_threads().min(MAX_SCATTER_TASKS))
-            .max(1);
+        let part = super::scatter::part_len(values.len());
         out.par_chunks_mut(part)
             .enumerate()
             .for_each(|(task, range)| {
-                let start = task * part;
-                for (&i, &value) in self.original.iter().zip(values) {
-                    if let Some(cell) = (i as usize)
-                        .checked_sub(start)
-                        .and_then(|j| range.get_mut(j))
-                    {
-                        *cell = value;
-                    }
+                for (k, j) in super::scatter::in_part(&self.original, task * part, range.len()) {
+                    range[j] = values[k];
                 }
             });
         out
