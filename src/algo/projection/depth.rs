@@ -32,7 +32,6 @@ pub struct DepthGrid {
     stride: usize,
     width: usize,
     height: usize,
-    cell_px: f32,
     /// `1 / cell_px`: splats multiply instead of dividing.
     per_px: f32,
 }
@@ -47,7 +46,6 @@ impl DepthGrid {
             stride,
             width,
             height,
-            cell_px: cell as f32,
             per_px: 1.0 / cell as f32,
         }
     }
@@ -66,11 +64,6 @@ impl DepthGrid {
             height.div_ceil(cell) as usize,
         );
         (width + SMALL - 1, height + SMALL - 1, width, height)
-    }
-
-    /// Block edge in pixels.
-    pub fn cell_px(&self) -> f32 {
-        self.cell_px
     }
 
     /// Records projected points (`[u, v, range]` with the pixel inside the image, a NaN
@@ -163,9 +156,27 @@ impl DepthGrid {
 
     /// The front range of the cell holding pixel `(u, v)`.
     pub fn front(&self, u: f32, v: f32) -> f32 {
-        let x = ((u * self.per_px) as usize).min(self.width - 1);
-        let y = ((v * self.per_px) as usize).min(self.height - 1);
-        f32::from_bits(self.cells[y * self.stride + x])
+        let (x, y) = self.cell_at(u, v);
+        f32::from_bits(self.bits(x, y))
+    }
+
+    /// The cell `(x, y)` holding pixel `(u, v)`, clamped into the grid (each coordinate
+    /// never decreases as the pixel's does).
+    pub fn cell_at(&self, u: f32, v: f32) -> (usize, usize) {
+        (
+            ((u * self.per_px) as usize).min(self.width - 1),
+            ((v * self.per_px) as usize).min(self.height - 1),
+        )
+    }
+
+    /// Cells across and down.
+    pub fn size(&self) -> (usize, usize) {
+        (self.width, self.height)
+    }
+
+    /// The front range bits of cell `(x, y)` (`u32::MAX` where nothing was splatted).
+    pub fn bits(&self, x: usize, y: usize) -> u32 {
+        self.cells[y * self.stride + x]
     }
 }
 

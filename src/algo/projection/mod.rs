@@ -11,15 +11,22 @@
 //! unprojected (its bounds, [`CullBounds`], are found once per cloud):
 //! 1. project, and splat each point inside the image into a coarse `depth::DepthGrid`
 //!    with a footprint of `splat_scale × point_spacing` (seed 002's z-buffer, made
-//!    gap-free). Each worker fills a grid of its own; the grids are merged by `min`;
-//! 2. project again (cheaper than keeping 12 bytes per point between the passes): a point
-//!    is visible when its range (distance to the optic centre) is within
-//!    `tolerance(range)` of its grid cell's front range, where the tolerance is
-//!    `depth_tolerance ×` (footprint + cell size) in metres at that range, at least
-//!    `min_depth_tolerance_m`: points of the front surface differ from the front by less
-//!    than that, points behind it by more. A visible point takes the class of the mask
-//!    pixel it falls on (0 = unlabeled), unless the mask changes value within
-//!    `border_erosion_px` of that pixel (edge bleed).
+//!    gap-free). Each worker fills a grid of its own with the blocks of one strip of the
+//!    image, nearest first, and does not splat a block its grid already hides
+//!    (`splat_plan`); the grids are merged by `min`;
+//! 2. project again (cheaper than keeping 12 bytes per point between the passes), except
+//!    the blocks the merged grid hides whole (`front_bound`, about 70 % of the blocks in
+//!    view on the benchmark's photos). A point is visible when its range (distance to
+//!    the optic centre) is within `tolerance(range)` of its grid cell's front range,
+//!    where the tolerance is `depth_tolerance ×` (footprint + cell size) in metres at
+//!    that range, at least `min_depth_tolerance_m`: points of the front surface differ
+//!    from the front by less than that, points behind it by more. A visible point takes
+//!    the class of the mask pixel it falls on (0 = unlabeled), unless the mask changes
+//!    value within `border_erosion_px` of that pixel (edge bleed).
+//!
+//! Neither skip changes a result: a block is left out of a grid only when its splat
+//! would lower no cell, and out of pass 2 only when none of its points can pass the
+//! depth test.
 //!
 //! The grid cell defaults to the median footprint in pixels, so a point touches about 2×2
 //! cells. Each labelled point becomes an [`Observation`] carrying what fusion weighs: the
@@ -33,6 +40,8 @@
 
 mod cone;
 mod depth;
+mod front_bound;
+mod splat_plan;
 
 use rayon::prelude::*;
 
@@ -40,6 +49,8 @@ use crate::algo::spatial_index::finite_box;
 use crate::model::{Camera, PointCloud};
 use cone::ViewCone;
 use depth::DepthGrid;
+use front_bound::{BlockReach, FrontBound};
+use splat_plan::SplatPlan;
 
 /// A class mask: one class id per pixel, row-major (0 = unlabeled).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -270,62 +281,67 @@ pub fn map_points(
         count.div_ceil(CULL_BLOCK),
         "bounds of these points"
     );
-    // Projects culling block `block` into `out`; false when it is outside the cone.
-    let project_block = |block: usize, positions: &[[f32; 3]], out: &mut [[f32; 3]]| {
-        let (lo, hi) = bounds.0[block];
-        let seen = cone.may_see(lo, hi);
-        if seen {
-            view.projector.project_local_f32_into(positions, out);
-        }
-        seen
+    let cell_m_per_m = cell_px as f32 / view.focal_px;
+    let tolerance = |row: usize, range: f32| {
+        let cell_m = cell_m_per_m * range;
+        (params.depth_tolerance * (footprint_m(row) + cell_m)).max(params.min_depth_tolerance_m)
     };
 
     // Pass 1: project and splat. Each worker splats into a grid of its own (no atomics,
-    // no shared cache lines) and takes every `workers`-th chunk, so culled stretches of
-    // the cloud are shared out evenly; the grids are merged by `min`, which does not
-    // care about order. No more workers than chunks, and fewer than threads when the grids
-    // would be big (one-pixel cells on a large photo are 80 MB each): a call takes up to
-    // SPLAT_GRIDS_BYTES of grids.
+    // no shared cache lines) the blocks of one strip of the image, nearest first, and
+    // skips the blocks its grid already hides (`SplatPlan`); the grids are merged by
+    // `min`, which does not care about order. No more workers than chunks, and fewer than
+    // threads when the grids would be big (one-pixel cells on a large photo are 80 MB
+    // each): a call takes up to SPLAT_GRIDS_BYTES of grids. Each projected block's
+    // reach is noted for pass 2.
     let grid_bytes = DepthGrid::bytes_for(camera.width, camera.height, cell_px);
     let workers = rayon::current_num_threads()
         .min(SPLAT_GRIDS_BYTES / grid_bytes)
         .min(count.div_ceil(CHUNK))
         .max(1);
-    let splat_share = |worker: usize| {
+    let plan = SplatPlan::new(&view, &cone, &bounds.0, workers);
+    let splat_strip = |strip: &Vec<usize>| {
         let mut grid = DepthGrid::new(camera.width, camera.height, cell_px);
+        let mut reaches = Vec::with_capacity(strip.len());
         let mut out = [[0.0f32; 3]; CULL_BLOCK];
         let mut footprint_px = [0.0f32; CULL_BLOCK];
-        let chunks = points.positions.chunks(CHUNK).enumerate();
-        for (chunk, positions) in chunks.skip(worker).step_by(workers) {
-            for (block, positions) in positions.chunks(CULL_BLOCK).enumerate() {
-                let out = &mut out[..positions.len()];
-                if project_block(chunk * BLOCKS_PER_CHUNK + block, positions, out) {
-                    let base = chunk * CHUNK + block * CULL_BLOCK;
-                    let footprint_px = &mut footprint_px[..out.len()];
-                    for (j, (f, &[_, _, range])) in footprint_px.iter_mut().zip(&*out).enumerate() {
-                        *f = view.focal_px * footprint_m(base + j) / range;
-                    }
-                    grid.splat(out, footprint_px);
-                }
+        for &block in strip {
+            let base = block * CULL_BLOCK;
+            let positions = &points.positions[base..(base + CULL_BLOCK).min(count)];
+            let out = &mut out[..positions.len()];
+            view.projector.project_local_f32_into(positions, out);
+            let footprint_px = &mut footprint_px[..out.len()];
+            for (j, (f, &[_, _, range])) in footprint_px.iter_mut().zip(&*out).enumerate() {
+                *f = view.focal_px * footprint_m(base + j) / range;
             }
+            let reach = BlockReach::of(out, footprint_px, |j, range| tolerance(base + j, range));
+            if !reach.splat_changes_nothing(&grid) {
+                grid.splat(out, footprint_px);
+            }
+            reaches.push((block, reach));
         }
-        grid
+        (grid, reaches)
     };
-    let grids: Vec<DepthGrid> = (0..workers).into_par_iter().map(splat_share).collect();
-    let mut grids = grids.into_iter();
-    let mut grid = grids.next().expect("at least one worker");
-    for other in grids {
-        grid.merge_min(&other);
+    let shares: Vec<(DepthGrid, Vec<(usize, BlockReach)>)> =
+        plan.strips.par_iter().map(splat_strip).collect();
+    let mut reaches = vec![BlockReach::EMPTY; bounds.0.len()];
+    let mut grid = None;
+    for (other, share) in shares {
+        for (block, reach) in share {
+            reaches[block] = reach;
+        }
+        match &mut grid {
+            None => grid = Some(other),
+            Some(grid) => grid.merge_min(&other),
+        }
     }
+    let grid = grid.expect("at least one worker");
+    let front_bound = FrontBound::of(&grid);
 
     // Pass 2: visibility and labels, projecting each block again (cheaper than
-    // keeping 12 bytes per point between the passes).
+    // keeping 12 bytes per point between the passes), except blocks with no point in the
+    // image or all behind the front (`front_bound`).
     let labeller = MaskReader::new(mask, camera, params.border_erosion_px);
-    let cell_m_per_m = grid.cell_px() / view.focal_px;
-    let tolerance = |row: usize, range: f32| {
-        let cell_m = cell_m_per_m * range;
-        (params.depth_tolerance * (footprint_m(row) + cell_m)).max(params.min_depth_tolerance_m)
-    };
     let parts: Vec<(Vec<u32>, Vec<Observation>)> = points
         .positions
         .par_chunks(CHUNK)
@@ -336,9 +352,11 @@ pub fn map_points(
             let mut out = [[0.0f32; 3]; CULL_BLOCK];
             for (block, positions) in positions.chunks(CULL_BLOCK).enumerate() {
                 let out = &mut out[..positions.len()];
-                if !project_block(chunk * BLOCKS_PER_CHUNK + block, positions, out) {
+                let reach = &reaches[chunk * BLOCKS_PER_CHUNK + block];
+                if reach.is_empty() || front_bound.hides(reach) {
                     continue;
                 }
+                view.projector.project_local_f32_into(positions, out);
                 let base = chunk * CHUNK + block * CULL_BLOCK;
                 for (j, &[u, v, range]) in out.iter().enumerate() {
                     if range.is_nan() {

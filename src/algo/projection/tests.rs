@@ -295,10 +295,11 @@ fn block_bounds_ignore_non_finite_points() {
     );
 }
 
-/// Each worker splats into a depth grid of its own and the grids are merged: what an image
-/// sees and labels must not depend on how many workers there are. The front wall comes
-/// first in cloud order, so with several workers it lands in another grid than most of
-/// the back wall it hides.
+/// Each worker splats the blocks of its strip of the image into a depth grid of its own,
+/// skipping those its grid already hides, and the grids are merged: what an image sees
+/// and labels must not depend on how many workers (strips) there are. In cloud order a
+/// block is a row of a wall, so the strips split the front wall and the back wall
+/// differently.
 #[test]
 fn mapping_does_not_depend_on_the_thread_count() {
     let mut rng = Rng::new(5);
@@ -337,5 +338,50 @@ fn mapping_does_not_depend_on_the_thread_count() {
             got.visible_count,
             single.visible_count
         );
+    }
+}
+
+/// The splat plan deals every block in the view cone out exactly once, each strip nearest
+/// first, and leaves out the blocks behind the camera.
+#[test]
+fn splat_plan_deals_each_block_in_view_once_nearest_first() {
+    let mut rng = Rng::new(4);
+    let front = centered_plane(1.0, 5.0, 0.02, &mut rng);
+    let back = centered_plane(2.0, 6.0, 0.02, &mut rng);
+    let behind = centered_plane(1.0, -3.0, 0.05, &mut rng);
+    let origin = Vector3::new(512_345.0, 4_401_234.0, 321.0);
+    let positions = [front, back, behind].concat();
+    let index = SpatialIndex::build(&positions, &IndexParams::default());
+    let bounds = CullBounds::of(index.sorted_positions());
+    let camera = pinhole_at(origin, 1000, 1000.0);
+    let view = LocalView::new(&origin, &camera);
+    let cone = cone::ViewCone::new(&camera, &origin);
+    let plan = splat_plan::SplatPlan::new(&view, &cone, &bounds.0, 3);
+    assert_eq!(plan.strips.len(), 3);
+    let mut dealt: Vec<usize> = plan.strips.concat();
+    dealt.sort_unstable();
+    let in_view: Vec<usize> = (0..bounds.0.len())
+        .filter(|&b| cone.may_see(bounds.0[b].0, bounds.0[b].1))
+        .collect();
+    assert_eq!(dealt, in_view);
+    let seen_behind = in_view.iter().any(|&b| bounds.0[b].1[2] < 0.0);
+    assert!(
+        !seen_behind && in_view.len() < bounds.0.len(),
+        "the wall behind is culled"
+    );
+    for strip in &plan.strips {
+        assert!(strip.len() > 10, "{} blocks", strip.len());
+        let distance = |b: usize| {
+            let (lo, hi) = bounds.0[b];
+            (0..3)
+                .map(|a| {
+                    (lo[a] - view.center[a])
+                        .max(view.center[a] - hi[a])
+                        .max(0.0)
+                        .powi(2)
+                })
+                .sum::<f32>()
+        };
+        assert!(strip.windows(2).all(|w| distance(w[0]) <= distance(w[1])));
     }
 }
