@@ -316,11 +316,13 @@ mod tests {
                 .collect()
         };
         let before = cells(&grid);
-        // (centre pixel, range, footprint px): inside and behind; near but in front; one
-        // point's footprint reaching an empty cell; a block with a NaN footprint.
+        // (centre pixel, range, footprint px): inside and behind; in front; a hair (2 cm)
+        // in front of the cells there (10.073–10.081); one point's footprint reaching an
+        // empty cell; a block with a NaN footprint.
         let cases = [
             ((160.0, 140.0), 11.0, 8.0),
             ((160.0, 140.0), 9.0, 8.0),
+            ((160.0, 140.0), 10.05, 8.0),
             ((100.0, 140.0), 11.0, 30.0),
             ((160.0, 140.0), 11.0, f32::NAN),
         ];

@@ -288,9 +288,9 @@ pub fn map_points(
     };
 
     // Pass 1: project and splat. Each worker splats into a grid of its own (no atomics,
-    // no shared cache lines) the blocks of one strip of the image, nearest first, and
-    // skips the blocks its grid already hides (`SplatPlan`); the grids are merged by
-    // `min`, which does not care about order. No more workers than chunks, and fewer than
+    // no shared cache lines) the blocks of one strip of the image, nearest first
+    // (`SplatPlan`), and leaves out a block whose splat would lower no cell of its grid;
+    // the grids are merged by `min`, which does not care about order. No more workers than chunks, and fewer than
     // threads when the grids would be big (one-pixel cells on a large photo are 80 MB
     // each): a call takes up to SPLAT_GRIDS_BYTES of grids. Each projected block's
     // reach is noted for pass 2.

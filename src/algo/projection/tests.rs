@@ -342,12 +342,14 @@ fn mapping_does_not_depend_on_the_thread_count() {
 }
 
 /// The splat plan deals every block in the view cone out exactly once, each strip nearest
-/// first, and leaves out the blocks behind the camera.
+/// first, and leaves out the blocks behind the camera. The back wall reaches beyond the
+/// image (|x| ≤ 4 at z = 6 spans pixels −167..1167), so some blocks in the cone have their
+/// centre outside it.
 #[test]
 fn splat_plan_deals_each_block_in_view_once_nearest_first() {
     let mut rng = Rng::new(4);
     let front = centered_plane(1.0, 5.0, 0.02, &mut rng);
-    let back = centered_plane(2.0, 6.0, 0.02, &mut rng);
+    let back = centered_plane(4.0, 6.0, 0.04, &mut rng);
     let behind = centered_plane(1.0, -3.0, 0.05, &mut rng);
     let origin = Vector3::new(512_345.0, 4_401_234.0, 321.0);
     let positions = [front, back, behind].concat();
@@ -384,4 +386,80 @@ fn splat_plan_deals_each_block_in_view_once_nearest_first() {
         };
         assert!(strip.windows(2).all(|w| distance(w[0]) <= distance(w[1])));
     }
+}
+
+/// Leaving out blocks (no splat where it would change nothing, no second look where the
+/// front hides them) gives the plain rule's result: every point splatted, then every
+/// point tested against its cell's front. The walls are walked in Morton order, so
+/// blocks are patches and most of the back wall's lie wholly behind the front wall.
+#[test]
+fn skipping_blocks_gives_the_plain_rule_s_result() {
+    let mut rng = Rng::new(12);
+    let front = centered_plane(1.8, 5.0, 0.02, &mut rng);
+    let back = centered_plane(2.5, 5.3, 0.01, &mut rng);
+    let origin = Vector3::new(512_345.0, 4_401_234.0, 321.0);
+    let positions = [front, back].concat();
+    let index = SpatialIndex::build(&positions, &IndexParams::default());
+    let spacing = index.local_spacing_by_slot(4);
+    let camera = pinhole_at(origin, 1000, 1000.0);
+    let pixels = vec![2u16; 1000 * 1000];
+    let mask = ClassMask {
+        width: 1000,
+        height: 1000,
+        pixels: &pixels,
+    };
+    let points = MappingPoints {
+        positions: index.sorted_positions(),
+        normals: None,
+        ids: Some(index.original()),
+        origin,
+        bounds: None,
+    };
+    let params = MappingParams {
+        spacing: Spacing::PerPoint(&spacing),
+        ..MappingParams::default()
+    };
+    let result = map_points(&points, &camera, &mask, &params).unwrap();
+
+    // The rule, point by point (module doc): splat each point's footprint, then a point is
+    // visible when its range is within the tolerance of its cell's front.
+    let view = LocalView::new(&origin, &camera);
+    let cell_px = result.grid_cell_px;
+    let mut grid = depth::DepthGrid::new(1000, 1000, cell_px);
+    let footprint_m = |row: usize| params.splat_scale * spacing[row];
+    let projected: Vec<Option<[f32; 3]>> =
+        points.positions.iter().map(|&p| view.project(p)).collect();
+    for (row, pixel) in projected.iter().enumerate() {
+        if let Some([u, v, range]) = *pixel {
+            grid.splat(
+                &[[u, v, range]],
+                &[view.focal_px * footprint_m(row) / range],
+            );
+        }
+    }
+    let visible: Vec<bool> = projected
+        .iter()
+        .enumerate()
+        .map(|(row, pixel)| {
+            pixel.is_some_and(|[u, v, range]| {
+                let cell_m = cell_px as f32 / view.focal_px * range;
+                let tolerance = (params.depth_tolerance * (footprint_m(row) + cell_m))
+                    .max(params.min_depth_tolerance_m);
+                range <= grid.front(u, v) + tolerance
+            })
+        })
+        .collect();
+    for (row, &seen) in visible.iter().enumerate() {
+        let point = index.original()[row] as usize;
+        assert_eq!(result.is_visible(point), seen, "row {row}");
+    }
+    assert_eq!(result.visible_count, visible.iter().filter(|&&v| v).count());
+
+    let blocks: Vec<&[bool]> = visible.chunks(CULL_BLOCK).collect();
+    let hidden = blocks.iter().filter(|b| !b.contains(&true)).count();
+    assert!(
+        hidden * 3 > blocks.len(),
+        "{hidden} of {} blocks hidden",
+        blocks.len()
+    );
 }
