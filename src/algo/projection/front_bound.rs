@@ -1,14 +1,19 @@
-//! Culling blocks that lie wholly behind the front, found without projecting them again.
+//! Culling blocks whose points cannot matter, found from what mapping's first pass
+//! computes anyway.
 //!
-//! Mapping's first pass projects every block anyway, so it also notes each block's
-//! [`BlockReach`]: the rectangle of depth-grid cells its points fall in and the smallest
-//! `range − tolerance` among them. After the grids are merged, a max pyramid over the
-//! front ranges ([`FrontBound`], "hierarchical z") bounds the farthest front over any
-//! rectangle with at most 16 reads. A block whose nearest point, less its tolerance, is
-//! still behind the farthest front of its rectangle has no visible point, and the second
-//! pass skips it. On the benchmark's photos about 70 % of the
-//! blocks in view are such (most of a building's surface faces away from any one camera
-//! or lies behind its front walls).
+//! While the first pass projects a block it notes the block's [`BlockReach`]: the pixel
+//! bounds of its points, their largest footprint, their closest range and their smallest
+//! `range − tolerance`. Two questions are answered from it:
+//! - in the first pass, whether splatting the block would lower any cell of the worker's
+//!   grid ([`BlockReach::splat_changes_nothing`]; blocks are splatted nearest first, so
+//!   most blocks behind a front wall find it already there);
+//! - in the second pass, whether any of its points can pass the depth test. A max pyramid
+//!   over the merged grid's front ranges ([`FrontBound`], "hierarchical z") bounds the
+//!   farthest front over the block's cells with at most 16 reads; a block whose nearest
+//!   point, less its tolerance, is still behind that bound has no visible point and is
+//!   not projected again. On the benchmark's photos about 70 % of the blocks in view are
+//!   such: most of a building faces away from any one camera or lies behind its front
+//!   walls.
 
 use rayon::prelude::*;
 
@@ -82,8 +87,9 @@ impl BlockReach {
 
     /// Whether splatting the block into `grid` would lower no cell: every cell its
     /// footprints can reach already holds a front no farther than its closest point.
-    /// (Pixel bounds widened by the largest half-footprint round outwards like the
-    /// splat's own, so the rectangle holds every cell the splat would write.)
+    /// (The pixel bounds widened by the largest half-footprint map to cells as the
+    /// splat's spans do, floored and clamped into the grid, so the rectangle holds every
+    /// cell the splat would write.)
     pub fn splat_changes_nothing(&self, grid: &DepthGrid) -> bool {
         if self.is_empty() {
             return true;
