@@ -15,8 +15,9 @@
 //! density (PLY; labels in a separate GT file), oblique drone photos (and one under the
 //! arch, [`cameras`]) through real lens distortion with class and instance masks
 //! rendered through the same rays ([`render`]), cameras (COLMAP text and `cameras.json`)
-//! and the merlon table ([`ground_truth`]). World frame: metres, z up, right-handed. Class ids and colours are
-//! [`crate::model::LabelSet::heritage_default`]; the labelling rule is in [`patches`].
+//! and the merlon table ([`ground_truth`]). World frame: metres, z up, right-handed.
+//! Class ids and colours are [`crate::model::LabelSet::heritage_default`]; the labelling
+//! rule is in [`patches`].
 //!
 //! Determinism: every random choice comes from [`rng`] streams keyed by the seed and the
 //! item (point, pixel, merlon, view), so the output bytes depend only on the parameters.

@@ -25,6 +25,27 @@ fn cloud_at(origin: Vector3<f64>, positions: Vec<[f32; 3]>) -> PointCloud {
     }
 }
 
+/// A mask over the 1000 × 1000 test cameras' image.
+fn square_mask(pixels: &[u16]) -> ClassMask<'_> {
+    assert_eq!(pixels.len(), 1000 * 1000);
+    ClassMask {
+        width: 1000,
+        height: 1000,
+        pixels,
+    }
+}
+
+/// The indexed points in the index's Morton order, without normals.
+fn in_morton_order(index: &SpatialIndex, origin: Vector3<f64>) -> MappingPoints<'_> {
+    MappingPoints {
+        positions: index.sorted_positions(),
+        normals: None,
+        ids: Some(index.original()),
+        origin,
+        bounds: None,
+    }
+}
+
 fn centered_plane(half: f32, z: f32, step: f32, rng: &mut Rng) -> Vec<[f32; 3]> {
     jittered_plane(2.0 * half, 2.0 * half, z, step, rng)
         .into_iter()
@@ -44,11 +65,7 @@ fn sparse_front_wall_hides_the_back_wall_through_its_gaps() {
     let cloud = cloud_at(origin, [front, back].concat());
     let camera = pinhole_at(origin, 1000, 1000.0);
     let pixels = vec![2u16; 1000 * 1000];
-    let mask = ClassMask {
-        width: 1000,
-        height: 1000,
-        pixels: &pixels,
-    };
+    let mask = square_mask(&pixels);
     let index = SpatialIndex::build(&cloud.positions, &IndexParams::default());
     let spacing_by_slot = index.local_spacing_by_slot(4);
     let spacing = index.to_cloud_order(&spacing_by_slot);
@@ -59,13 +76,7 @@ fn sparse_front_wall_hides_the_back_wall_through_its_gaps() {
     let result = map_image(&cloud, &camera, &mask, &params).unwrap();
 
     // Walking the points in the index's Morton order sees and labels the same points.
-    let by_slot = MappingPoints {
-        positions: index.sorted_positions(),
-        normals: None,
-        ids: Some(index.original()),
-        origin,
-        bounds: None,
-    };
+    let by_slot = in_morton_order(&index, origin);
     let slot_params = MappingParams {
         spacing: Spacing::PerPoint(&spacing_by_slot),
         ..params.clone()
@@ -311,11 +322,7 @@ fn mapping_does_not_depend_on_the_thread_count() {
     let pixels: Vec<u16> = (0..1000 * 1000)
         .map(|i| if i % 1000 < 500 { 2 } else { 3 })
         .collect();
-    let mask = ClassMask {
-        width: 1000,
-        height: 1000,
-        pixels: &pixels,
-    };
+    let mask = square_mask(&pixels);
     let params = MappingParams {
         spacing: Spacing::Uniform(0.01),
         ..MappingParams::default()
@@ -403,18 +410,8 @@ fn skipping_blocks_gives_the_plain_rule_s_result() {
     let spacing = index.local_spacing_by_slot(4);
     let camera = pinhole_at(origin, 1000, 1000.0);
     let pixels = vec![2u16; 1000 * 1000];
-    let mask = ClassMask {
-        width: 1000,
-        height: 1000,
-        pixels: &pixels,
-    };
-    let points = MappingPoints {
-        positions: index.sorted_positions(),
-        normals: None,
-        ids: Some(index.original()),
-        origin,
-        bounds: None,
-    };
+    let mask = square_mask(&pixels);
+    let points = in_morton_order(&index, origin);
     let params = MappingParams {
         spacing: Spacing::PerPoint(&spacing),
         ..MappingParams::default()
