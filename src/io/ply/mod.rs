@@ -2,7 +2,9 @@
 //! Bourke's "PLY - Polygon File Format").
 //!
 //! How reading works:
-//! 1. The whole file is read into memory (large reads, in parallel); `header` parses the text header
+//! 1. A binary point cloud whose elements all have fixed-size rows is read piece by
+//!    piece (`stream`: the file is never in memory whole). Any other file is read into
+//!    memory whole (large reads, in parallel). `header` parses the text header
 //!    (`ascii`, `binary_little_endian` or `binary_big_endian` 1.0, all scalar types and
 //!    their sized aliases, lists, `comment` / `obj_info`).
 //! 2. Binary data is used in place; ASCII data is re-encoded into the same little-endian
@@ -25,6 +27,8 @@ mod face;
 mod header;
 mod read_ascii;
 mod scalar;
+#[cfg(unix)]
+mod stream;
 mod vertex;
 mod write;
 
@@ -46,6 +50,10 @@ const UV_NAMES: [[&str; 2]; 3] = [["s", "t"], ["u", "v"], ["texture_u", "texture
 
 /// Reads the `vertex` element of a PLY file as a point cloud (other elements are skipped).
 pub fn read_point_cloud(path: &Path) -> Result<PointCloud, FormatError> {
+    #[cfg(unix)]
+    if let Some(cloud) = stream::read_point_cloud(path)? {
+        return Ok(cloud);
+    }
     let file = read_whole(path)?;
     with_body(path, &file, vertex::decode)
 }

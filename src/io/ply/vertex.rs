@@ -13,6 +13,7 @@
 //! stored as `f32` offsets from it.
 
 use std::ops::Range;
+use std::path::Path;
 
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -41,7 +42,7 @@ const COLOR_NAMES: [[&str; 3]; 3] = [
 const NORMAL_NAMES: [[&str; 3]; 2] = [["nx", "ny", "nz"], ["normal_x", "normal_y", "normal_z"]];
 
 /// Which property feeds which column.
-struct Plan {
+pub struct Plan {
     stride: usize,
     order: ByteOrder,
     origin: [f64; 3],
@@ -103,7 +104,7 @@ impl Columns<'_> {
 }
 
 /// A value a column rejected: global row and the field it came from.
-struct BadValue {
+pub struct BadValue {
     row: usize,
     field: Field,
 }
@@ -118,73 +119,132 @@ pub fn decode(
         .element("vertex")
         .ok_or_else(|| FormatError::file(body.path, "the file has no 'vertex' element"))?;
     let rows = &body.bytes[ranges[index].clone()];
-    let mut plan = plan(body, element)?;
-    if plan.xyz.iter().any(|f| f.ty != ScalarType::F32) {
-        plan.origin = origin(rows, &plan);
+    let mut plan = plan(body.path, body.order, element)?;
+    if plan.xyz_needs_origin() {
+        plan.set_origin(plan.bounds(rows));
     }
-    let n = element.count;
-    let mut positions = vec![[0f32; 3]; n];
-    let mut colors = plan.rgb.map(|_| vec![[0u8; 3]; n]);
-    let mut normals = plan.normals.map(|_| vec![[0f32; 3]; n]);
-    let mut labels = PointLabels::unlabeled(n);
-    let mut extras: Vec<ExtraProperty> = plan
-        .extras
-        .iter()
-        .map(|f| ExtraProperty {
-            name: element.properties[f.property].name.clone(),
-            values: zeros(f.ty, n),
-        })
-        .collect();
-    let columns = Columns {
-        positions: &mut positions,
-        colors: colors.as_deref_mut(),
-        normals: normals.as_deref_mut(),
-        class: plan.class.map(|_| &mut labels.class[..]),
-        instance: plan.instance.map(|_| &mut labels.instance[..]),
-        source: plan.source.map(|_| &mut labels.source[..]),
-        confidence: plan.confidence.map(|_| &mut labels.confidence[..]),
-        extras: extras
-            .iter_mut()
-            .map(|e| ColumnMut::new(&mut e.values))
-            .collect(),
-    };
-    decode_rows(&plan, rows, 0, columns).map_err(|bad| {
-        let byte = ranges[index].start + bad.row * plan.stride + bad.field.offset;
-        let value = super::scalar::read_value(bad.field.ty, plan.order, body.bytes, byte);
+    let mut cloud = plan.empty_cloud(element);
+    plan.decode_into(rows, 0, &mut cloud).map_err(|bad| {
+        let (message, offset) = plan.reject(element, &bad, rows, 0);
+        body.error(index, bad.row, ranges[index].start + offset, message)
+    })?;
+    Ok(cloud)
+}
+
+/// Bounds of the finite coordinates of some rows (`lo > hi` on an axis without any).
+pub type Bounds = ([f64; 3], [f64; 3]);
+
+impl Plan {
+    /// Whether the coordinates are stored as other than `float` and so get an origin
+    /// ([`Self::set_origin`]) from the bounds of all rows.
+    pub fn xyz_needs_origin(&self) -> bool {
+        self.xyz.iter().any(|f| f.ty != ScalarType::F32)
+    }
+
+    /// Sets the origin of non-`float` positions: the centre of the bounds of the finite
+    /// values (zero when there are none).
+    pub fn set_origin(&mut self, (lo, hi): Bounds) {
+        self.origin = if (0..3).any(|a| lo[a] > hi[a]) {
+            [0.0; 3]
+        } else {
+            let origin = origin_of_bounds(lo, hi);
+            [origin.x, origin.y, origin.z]
+        };
+    }
+
+    /// The bytes of one row.
+    pub fn stride(&self) -> usize {
+        self.stride
+    }
+
+    /// A cloud of `element.count` zeroed points with the columns this plan fills.
+    pub fn empty_cloud(&self, element: &Element) -> PointCloud {
+        let n = element.count;
+        let [x, y, z] = self.origin;
+        PointCloud {
+            origin: Vector3::new(x, y, z),
+            positions: vec![[0f32; 3]; n],
+            colors: self.rgb.map(|_| vec![[0u8; 3]; n]),
+            normals: self.normals.map(|_| vec![[0f32; 3]; n]),
+            labels: PointLabels::unlabeled(n),
+            extras: self
+                .extras
+                .iter()
+                .map(|f| ExtraProperty {
+                    name: element.properties[f.property].name.clone(),
+                    values: zeros(f.ty, n),
+                })
+                .collect(),
+        }
+    }
+
+    /// Decodes `rows` into points `first..` of `cloud` (made by [`Self::empty_cloud`]).
+    pub fn decode_into(
+        &self,
+        rows: &[u8],
+        first: usize,
+        cloud: &mut PointCloud,
+    ) -> Result<(), BadValue> {
+        let range = first..first + rows.len() / self.stride.max(1);
+        let labels = &mut cloud.labels;
+        let columns = Columns {
+            positions: &mut cloud.positions[range.clone()],
+            colors: cloud.colors.as_mut().map(|c| &mut c[range.clone()]),
+            normals: cloud.normals.as_mut().map(|c| &mut c[range.clone()]),
+            class: self.class.map(|_| &mut labels.class[range.clone()]),
+            instance: self.instance.map(|_| &mut labels.instance[range.clone()]),
+            source: self.source.map(|_| &mut labels.source[range.clone()]),
+            confidence: self
+                .confidence
+                .map(|_| &mut labels.confidence[range.clone()]),
+            extras: cloud
+                .extras
+                .iter_mut()
+                .map(|e| {
+                    ColumnMut::new(&mut e.values)
+                        .split_at(range.end)
+                        .0
+                        .split_at(range.start)
+                        .1
+                })
+                .collect(),
+        };
+        decode_rows(self, rows, first, columns)
+    }
+
+    /// What a decode of `rows` (rows `first..` of `element`) rejected, as a message and
+    /// the value's byte offset into the element's rows.
+    pub fn reject(
+        &self,
+        element: &Element,
+        bad: &BadValue,
+        rows: &[u8],
+        first: usize,
+    ) -> (String, usize) {
+        let offset = bad.row * self.stride + bad.field.offset;
+        let value =
+            super::scalar::read_value(bad.field.ty, self.order, rows, offset - first * self.stride);
         let name = &element.properties[bad.field.property].name;
-        let what = if plan.xyz.contains(&bad.field) {
+        let what = if self.xyz.contains(&bad.field) {
             "is not a finite coordinate"
-        } else if Some(bad.field) == plan.source {
+        } else if Some(bad.field) == self.source {
             "is not a label source (0 none, 1 projected, 2 grown, 3 manual)"
         } else {
             "does not fit the label column"
         };
-        body.error(
-            index,
-            bad.row,
-            byte,
-            format!("vertex {}: {name} = {value} {what}", bad.row),
-        )
-    })?;
-    let [x, y, z] = plan.origin;
-    Ok(PointCloud {
-        origin: Vector3::new(x, y, z),
-        positions,
-        colors,
-        normals,
-        labels,
-        extras,
-    })
+        let message = format!("vertex {}: {name} = {value} {what}", bad.row);
+        (message, offset)
+    }
 }
 
 /// Assigns the vertex properties to columns.
-fn plan(body: &Body, element: &Element) -> Result<Plan, FormatError> {
+pub fn plan(path: &Path, order: ByteOrder, element: &Element) -> Result<Plan, FormatError> {
     let mut fields = Vec::with_capacity(element.properties.len());
     let mut offset = 0;
     for (property, p) in element.properties.iter().enumerate() {
         let PropertyKind::Scalar(ty) = p.kind else {
             return Err(FormatError::line(
-                body.path,
+                path,
                 p.line,
                 format!(
                     "vertex property '{}' is a list; vertex lists are not supported",
@@ -204,7 +264,7 @@ fn plan(body: &Body, element: &Element) -> Result<Plan, FormatError> {
         Some([a?, b?, c?])
     };
     let xyz = find3(["x", "y", "z"]).ok_or_else(|| FormatError {
-        path: body.path.to_owned(),
+        path: path.to_owned(),
         location: Location::Line(element.line),
         reason: "the vertex element needs x, y and z properties".to_owned(),
     })?;
@@ -222,7 +282,7 @@ fn plan(body: &Body, element: &Element) -> Result<Plan, FormatError> {
     let [class, instance, source, confidence] = labels.map(|i| i.map(|i| fields[i]));
     let plan = Plan {
         stride: offset,
-        order: body.order,
+        order,
         origin: [0.0; 3],
         xyz: xyz.map(|i| fields[i]),
         rgb: rgb.map(|t| t.map(|i| fields[i])),
@@ -241,46 +301,46 @@ fn plan(body: &Body, element: &Element) -> Result<Plan, FormatError> {
     Ok(plan)
 }
 
-/// The origin of non-`float` positions: bounding-box centre of the finite values.
-fn origin(rows: &[u8], plan: &Plan) -> [f64; 3] {
-    type Bounds = ([f64; 3], [f64; 3]);
-    const EMPTY: Bounds = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-    fn add((mut lo, mut hi): Bounds, p: [f64; 3]) -> Bounds {
-        for a in 0..3 {
-            if p[a].is_finite() {
-                (lo[a], hi[a]) = (lo[a].min(p[a]), hi[a].max(p[a]));
+impl Plan {
+    /// The bounds of the finite coordinates of `rows` (merge pieces with [`merge_bounds`]).
+    pub fn bounds(&self, rows: &[u8]) -> Bounds {
+        fn add((mut lo, mut hi): Bounds, p: [f64; 3]) -> Bounds {
+            for a in 0..3 {
+                if p[a].is_finite() {
+                    (lo[a], hi[a]) = (lo[a].min(p[a]), hi[a].max(p[a]));
+                }
             }
+            (lo, hi)
         }
-        (lo, hi)
-    }
-    fn merge(a: Bounds, b: Bounds) -> Bounds {
-        let mut out = a;
-        for k in 0..3 {
-            (out.0[k], out.1[k]) = (a.0[k].min(b.0[k]), a.1[k].max(b.1[k]));
+        /// One pass over the rows, reading the three coordinates with `read`.
+        fn scan(rows: &[u8], stride: usize, read: impl Fn(&[u8]) -> [f64; 3] + Sync) -> Bounds {
+            rows.par_chunks(LEAF_ROWS * stride)
+                .map(|chunk| chunk.chunks_exact(stride).map(&read).fold(NO_BOUNDS, add))
+                .reduce(|| NO_BOUNDS, merge_bounds)
         }
-        out
+        let (stride, order, fields) = (self.stride, self.order, self.xyz);
+        let at = fields.map(|f| f.offset);
+        let ty = fields[0].ty;
+        if fields.iter().all(|f| f.ty == ty) {
+            with_reader!(ty, order, R => scan(rows, stride, |row| at.map(|at| R::read(row, at))))
+        } else {
+            scan(rows, stride, |row| {
+                fields.map(|f| super::scalar::read_value(f.ty, order, row, f.offset))
+            })
+        }
     }
-    /// One pass over the rows, reading the three coordinates with `read`.
-    fn scan(rows: &[u8], stride: usize, read: impl Fn(&[u8]) -> [f64; 3] + Sync) -> Bounds {
-        rows.par_chunks(LEAF_ROWS * stride)
-            .map(|chunk| chunk.chunks_exact(stride).map(&read).fold(EMPTY, add))
-            .reduce(|| EMPTY, merge)
+}
+
+/// Bounds of no point.
+pub const NO_BOUNDS: Bounds = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+
+/// The bounds of two sets of rows together.
+pub fn merge_bounds(a: Bounds, b: Bounds) -> Bounds {
+    let mut out = a;
+    for k in 0..3 {
+        (out.0[k], out.1[k]) = (a.0[k].min(b.0[k]), a.1[k].max(b.1[k]));
     }
-    let (stride, order, fields) = (plan.stride, plan.order, plan.xyz);
-    let at = fields.map(|f| f.offset);
-    let ty = fields[0].ty;
-    let (lo, hi) = if fields.iter().all(|f| f.ty == ty) {
-        with_reader!(ty, order, R => scan(rows, stride, |row| at.map(|at| R::read(row, at))))
-    } else {
-        scan(rows, stride, |row| {
-            fields.map(|f| super::scalar::read_value(f.ty, order, row, f.offset))
-        })
-    };
-    if (0..3).any(|a| lo[a] > hi[a]) {
-        return [0.0; 3];
-    }
-    let origin = origin_of_bounds(lo, hi);
-    [origin.x, origin.y, origin.z]
+    out
 }
 
 /// A zero-filled column of `ty`.
