@@ -9,9 +9,11 @@
 //! lowest class id. A point's confidence is the winner's share of all its votes. Sums run
 //! in (point, class, view) order, so results never depend on thread count.
 //!
-//! Provenance: per point the number of views that saw it (labelled pixel or not), and per
-//! labelled point the number of views that voted for the winner plus a bitset of those
-//! views (views 0..64; later views are counted but get no bit).
+//! Provenance, per labelled point: the number of views that voted for the winner and a
+//! bitset of those views (views 0..64; later views are counted but get no bit);
+//! [`count_views_seen`] gives every point's number of views that saw it (labelled pixel
+//! or not). The result lists labelled points only: a dense column per point would be
+//! 8 B/point at propagation's memory peak, for the few points an image labels.
 
 use rayon::prelude::*;
 
@@ -51,11 +53,15 @@ impl Default for FusionParams {
     }
 }
 
-/// Which views back a labelled point.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// A labelled point: its class, and which views back it.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Provenance {
     /// Point index in the cloud.
     pub point: u32,
+    /// The winning class.
+    pub class: u16,
+    /// The winner's share of the point's vote weight.
+    pub confidence: f32,
     /// Views that voted for the winning class.
     pub views_agreeing: u16,
     /// Bit `v` set when view `v` (< 64) voted for the winning class.
@@ -65,14 +71,21 @@ pub struct Provenance {
 /// Fused labels.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct FusionResult {
-    /// Winning class per point (0 = no vote), cloud order.
-    pub class: Vec<u16>,
-    /// The winner's share of the point's vote weight, cloud order.
-    pub confidence: Vec<f32>,
-    /// Views in which each point is visible, cloud order.
-    pub views_seen: Vec<u16>,
-    /// Provenance of every labelled point, ascending point index.
+    /// Every labelled point, ascending point index.
     pub provenance: Vec<Provenance>,
+}
+
+impl FusionResult {
+    /// The label of `point`, if a vote labelled it.
+    pub fn get(&self, point: u32) -> Option<&Provenance> {
+        let at = self.provenance.partition_point(|p| p.point < point);
+        self.provenance.get(at).filter(|p| p.point == point)
+    }
+
+    /// The winning class of `point` (0 = no vote).
+    pub fn class(&self, point: u32) -> u16 {
+        self.get(point).map_or(0, |p| p.class)
+    }
 }
 
 /// One vote: (point, class, view, weight).
@@ -107,12 +120,7 @@ pub fn fuse_views(point_count: usize, views: &[ViewInput], params: &FusionParams
         .collect();
     votes.par_sort_unstable_by_key(|&(point, class, view, _)| (point, class, view));
 
-    let mut result = FusionResult {
-        class: vec![0; point_count],
-        confidence: vec![0.0; point_count],
-        views_seen: count_views_seen(point_count, views),
-        provenance: Vec::new(),
-    };
+    let mut result = FusionResult::default();
     for point_votes in votes.chunk_by(|a, b| a.0 == b.0) {
         let point = point_votes[0].0;
         let total: f64 = point_votes.iter().map(|v| f64::from(v.3)).sum();
@@ -130,10 +138,10 @@ pub fn fuse_views(point_count: usize, views: &[ViewInput], params: &FusionParams
         if share < params.min_confidence {
             continue;
         }
-        result.class[point as usize] = winners[0].1;
-        result.confidence[point as usize] = share;
         result.provenance.push(Provenance {
             point,
+            class: winners[0].1,
+            confidence: share,
             views_agreeing: winners.len().min(usize::from(u16::MAX)) as u16,
             agreeing_views: winners
                 .iter()
@@ -144,8 +152,8 @@ pub fn fuse_views(point_count: usize, views: &[ViewInput], params: &FusionParams
     result
 }
 
-/// How many views see each point.
-fn count_views_seen(point_count: usize, views: &[ViewInput]) -> Vec<u16> {
+/// How many of the views see each point of a `point_count` cloud.
+pub fn count_views_seen(point_count: usize, views: &[ViewInput]) -> Vec<u16> {
     let mut seen = vec![0u16; point_count];
     seen.par_chunks_mut(64).enumerate().for_each(|(w, counts)| {
         for view in views {
@@ -180,9 +188,9 @@ pub fn apply_fusion(
         if *source == LabelSource::Manual && !overwrite_manual {
             continue;
         }
-        *class = result.class[i];
+        *class = p.class;
         *source = LabelSource::Projected;
-        *confidence = result.confidence[i];
+        *confidence = p.confidence;
         applied += 1;
     }
     applied
@@ -239,18 +247,19 @@ mod tests {
         ];
         let fused = fuse_views(100, &views, &FusionParams::default());
         // Point 0: A 90 vs B 0.4 · 75 = 30 → 2 with 90/120.
-        assert_eq!(fused.class[0], 2);
-        assert!((fused.confidence[0] - 0.75).abs() < 1e-6);
+        assert_eq!(fused.class(0), 2);
+        assert!((fused.get(0).unwrap().confidence - 0.75).abs() < 1e-6);
         // Point 1: A 90 vs B 0.4 · 500 = 200 → 3 with 200/290.
-        assert_eq!(fused.class[1], 3);
-        assert!((fused.confidence[1] - 200.0 / 290.0).abs() < 1e-6);
-        assert_eq!(fused.class[70], 3);
-        assert_eq!(fused.confidence[70], 1.0);
-        assert_eq!(fused.class[5], 0);
-        assert_eq!(&fused.views_seen[..2], &[2, 2]);
-        assert_eq!(fused.views_seen[5], 1);
-        assert_eq!(fused.views_seen[70], 1);
-        assert_eq!(fused.views_seen[3], 0);
+        assert_eq!(fused.class(1), 3);
+        assert!((fused.get(1).unwrap().confidence - 200.0 / 290.0).abs() < 1e-6);
+        assert_eq!(fused.class(70), 3);
+        assert_eq!(fused.get(70).unwrap().confidence, 1.0);
+        assert_eq!(fused.class(5), 0);
+        let seen = count_views_seen(100, &views);
+        assert_eq!(&seen[..2], &[2, 2]);
+        assert_eq!(seen[5], 1);
+        assert_eq!(seen[70], 1);
+        assert_eq!(seen[3], 0);
         let p: Vec<(u32, u16, u64)> = fused
             .provenance
             .iter()
@@ -265,8 +274,8 @@ mod tests {
             ..FusionParams::default()
         };
         let fused = fuse_views(100, &views, &flat);
-        assert_eq!(fused.class[1], 2);
-        assert!((fused.confidence[1] - 1.0 / 1.4).abs() < 1e-6);
+        assert_eq!(fused.class(1), 2);
+        assert!((fused.get(1).unwrap().confidence - 1.0 / 1.4).abs() < 1e-6);
     }
 
     #[test]
@@ -284,14 +293,14 @@ mod tests {
             },
         ];
         let fused = fuse_views(3, &views, &FusionParams::default());
-        assert_eq!(fused.class[0], 5);
-        assert_eq!(fused.confidence[0], 0.5);
-        assert_eq!(fused.class[1], 6, "the cos 0.05 vote is below min_view_cos");
+        assert_eq!(fused.class(0), 5);
+        assert_eq!(fused.get(0).unwrap().confidence, 0.5);
+        assert_eq!(fused.class(1), 6, "the cos 0.05 vote is below min_view_cos");
         let strict = FusionParams {
             min_confidence: 0.6,
             ..FusionParams::default()
         };
-        assert_eq!(fuse_views(3, &views, &strict).class[0], 0);
+        assert_eq!(fuse_views(3, &views, &strict).class(0), 0);
         // Out-of-range observations are ignored, not a panic.
         let wild = view(3, &[], &[(99, 2, 1.0, 1.0)]);
         let fused = fuse_views(

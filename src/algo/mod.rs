@@ -14,6 +14,7 @@ pub mod fusion;
 pub mod growing;
 pub mod normals;
 pub mod outliers;
+pub mod packed_normal;
 pub mod projection;
 pub mod propagate;
 mod scatter;

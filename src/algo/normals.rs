@@ -10,6 +10,7 @@
 
 use rayon::prelude::*;
 
+use super::packed_normal::PackedNormal;
 use super::spatial_index::{SlotNeighbor, SpatialIndex, spacing_of};
 
 /// Which way normals should face.
@@ -48,12 +49,12 @@ impl Default for NormalParams<'_> {
     }
 }
 
-/// Estimated normals.
+/// Estimated normals (`N`: `f32` components, or [`PackedNormal`]).
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct NormalResult {
+pub struct NormalResult<N = [f32; 3]> {
     /// Unit normals, in cloud order from [`estimate_normals`] and in slot order from
-    /// [`estimate_normals_by_slot`]; `[0, 0, 0]` where the neighbourhood is degenerate.
-    pub normals: Vec<[f32; 3]>,
+    /// [`estimate_packed_normals_by_slot`]; zero where the neighbourhood is degenerate.
+    pub normals: Vec<N>,
     /// Points whose neighbourhood had fewer than 3 points or was collinear.
     pub degenerate: usize,
     /// Local spacing in slot order when [`NormalParams::spacing_k`] asked for it, else
@@ -63,16 +64,28 @@ pub struct NormalResult {
 
 /// Estimates a normal for every point of `index`, in cloud order.
 pub fn estimate_normals(index: &SpatialIndex, params: &NormalParams) -> NormalResult {
-    let by_slot = estimate_normals_by_slot(index, params);
+    let by_slot = estimate_by_slot(index, params, |n| n);
     NormalResult {
         normals: index.to_cloud_order(&by_slot.normals),
         ..by_slot
     }
 }
 
-/// [`estimate_normals`] in the index's slot order, for callers that go on in slot order
-/// (propagation maps and grows with them before they return to cloud order).
-pub fn estimate_normals_by_slot(index: &SpatialIndex, params: &NormalParams) -> NormalResult {
+/// [`estimate_normals`] in the index's slot order and packed (6 B/point), for
+/// propagation, which maps and grows with them before they return to cloud order.
+pub fn estimate_packed_normals_by_slot(
+    index: &SpatialIndex,
+    params: &NormalParams,
+) -> NormalResult<PackedNormal> {
+    estimate_by_slot(index, params, PackedNormal::pack)
+}
+
+/// The normals in slot order, each stored as `store` makes it.
+fn estimate_by_slot<N: Facing>(
+    index: &SpatialIndex,
+    params: &NormalParams,
+    store: impl Fn([f32; 3]) -> N + Sync,
+) -> NormalResult<N> {
     let k = params.k.max(3);
     let positions = index.sorted_positions();
     let normal_of = |neighbours: &[SlotNeighbor]| {
@@ -81,10 +94,10 @@ pub fn estimate_normals_by_slot(index: &SpatialIndex, params: &NormalParams) -> 
         for (dst, n) in points.iter_mut().zip(nearest) {
             *dst = positions[n.1 as usize];
         }
-        pca_normal(&points[..nearest.len()]).unwrap_or([0.0; 3])
+        store(pca_normal(&points[..nearest.len()]).unwrap_or([0.0; 3]))
     };
     let spacing_k = params.spacing_k;
-    let (mut by_slot, spacing): (Vec<[f32; 3]>, Vec<f32>) = if spacing_k == 0 {
+    let (mut by_slot, spacing): (Vec<N>, Vec<f32>) = if spacing_k == 0 {
         (index.par_map_knn(k, |_, n| normal_of(n)), Vec::new())
     } else {
         index.par_map_knn_pair(k.max(spacing_k + 1), |slot, n| {
@@ -92,11 +105,40 @@ pub fn estimate_normals_by_slot(index: &SpatialIndex, params: &NormalParams) -> 
         })
     };
     orient(index, &mut by_slot, params.orientation);
-    let degenerate = by_slot.par_iter().filter(|n| **n == [0.0; 3]).count();
+    let degenerate = by_slot
+        .par_iter()
+        .filter(|n| n.direction() == [0.0; 3])
+        .count();
     NormalResult {
         normals: by_slot,
         degenerate,
         spacing,
+    }
+}
+
+/// A stored normal that orientation can read and flip.
+trait Facing: Copy + Default + Send + Sync {
+    fn direction(self) -> [f32; 3];
+    fn flipped(self) -> Self;
+}
+
+impl Facing for [f32; 3] {
+    fn direction(self) -> [f32; 3] {
+        self
+    }
+
+    fn flipped(self) -> Self {
+        self.map(|x| -x)
+    }
+}
+
+impl Facing for PackedNormal {
+    fn direction(self) -> [f32; 3] {
+        self.unpack()
+    }
+
+    fn flipped(self) -> Self {
+        PackedNormal::flipped(self)
     }
 }
 
@@ -179,12 +221,13 @@ fn eigenvector(c: &[[f64; 3]; 3], lambda: f64) -> Option<[f64; 3]> {
 }
 
 /// Flips normals (slot order) to face the requested viewpoints.
-fn orient(index: &SpatialIndex, normals: &mut [[f32; 3]], orientation: Orientation) {
+fn orient<N: Facing>(index: &SpatialIndex, normals: &mut [N], orientation: Orientation) {
     let positions = index.sorted_positions();
-    let flip = |n: &mut [f32; 3], p: [f32; 3], view: [f32; 3]| {
-        let dot = (0..3).map(|a| n[a] * (view[a] - p[a])).sum::<f32>();
+    let flip = |n: &mut N, p: [f32; 3], view: [f32; 3]| {
+        let d = n.direction();
+        let dot = (0..3).map(|a| d[a] * (view[a] - p[a])).sum::<f32>();
         if dot < 0.0 {
-            *n = n.map(|x| -x);
+            *n = n.flipped();
         }
     };
     match orientation {

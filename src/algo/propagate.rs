@@ -12,12 +12,13 @@ use super::fusion::{FusionParams, ViewInput, apply_fusion, fuse_views};
 use super::growing::{
     GrowingInput, GrowingParams, GrowingResult, Normals, WaveProgress, grow_regions,
 };
-use super::normals::{NormalParams, Orientation, estimate_normals_by_slot};
+use super::normals::{NormalParams, Orientation, estimate_packed_normals_by_slot};
 use super::outliers::{OutlierParams, remove_statistical_outliers};
+use super::packed_normal::{NormalColumn, PackedNormal};
 use super::projection::{
     ClassMask, CullBounds, MappingParams, MappingPoints, MappingResult, Spacing, map_points,
 };
-use super::spatial_index::{IndexParams, SpatialIndex};
+use super::spatial_index::{IndexParams, SpatialIndex, cloud_order_with};
 use super::summary::{PropagationSummary, count_classes, summarize};
 use crate::model::{Camera, LabelImage, LabelSet, PointCloud};
 
@@ -97,6 +98,8 @@ pub struct PropagateTimings {
     pub outliers_secs: f64,
     /// Region growing.
     pub growing_secs: f64,
+    /// Putting the positions (and estimated normals) back into cloud order.
+    pub restore_secs: f64,
 }
 
 /// What [`propagate`] did.
@@ -156,15 +159,30 @@ pub fn propagate(
         index_secs: clock.elapsed().as_secs_f64(),
         ..PropagateTimings::default()
     };
-    let result = propagate_indexed(cloud, &index, images, label_set, params, timings, progress);
-    if lend {
-        cloud.positions = index.to_cloud_order(index.sorted_positions());
-    }
-    result
+    let outcome = propagate_indexed(cloud, &index, images, label_set, params, timings, progress);
+    // Back into cloud order: the positions in place (the index's cells are freed first),
+    // then the estimated normals, unpacked.
+    let clock = Instant::now();
+    let original;
+    let order: &[u32] = if lend {
+        let positions;
+        (positions, original) = index.into_cloud_positions();
+        cloud.positions = positions;
+        &original
+    } else {
+        index.original()
+    };
+    outcome.map(|(mut report, slot_normals)| {
+        if let Some(normals) = slot_normals {
+            cloud.normals = Some(cloud_order_with(order, &normals, |n| n.unpack()));
+        }
+        report.timings.restore_secs = clock.elapsed().as_secs_f64();
+        report
+    })
 }
 
 /// [`propagate`] over a built index (the cloud's positions may be lent to it: this never
-/// reads them).
+/// reads them); the normals it estimated, in slot order.
 fn propagate_indexed(
     cloud: &mut PointCloud,
     index: &SpatialIndex,
@@ -173,13 +191,14 @@ fn propagate_indexed(
     params: &PropagateParams,
     mut timings: PropagateTimings,
     progress: impl FnMut(&WaveProgress) -> ControlFlow<()>,
-) -> Result<PropagateReport, PropagateError> {
-    // Mapping and growth read the normals in the index's slot order; estimated ones stay
-    // in that order until growth is done, so the cloud-order copy never sits beside them.
+) -> Result<(PropagateReport, Option<Vec<PackedNormal>>), PropagateError> {
+    // Mapping and growth read the normals in the index's slot order, packed (6 B/point,
+    // see `packed_normal`); estimated ones stay so until growth is done, so the
+    // cloud-order `f32` column never sits beside them.
     let estimated_normals = cloud.normals.is_none();
     let (slot_normals, spacing) = match cloud.normals.as_deref() {
         Some(normals) => {
-            let slot_normals = index.to_slot_order(normals);
+            let slot_normals = index.to_slot_order_with(normals, |n| PackedNormal::pack(*n));
             let clock = Instant::now();
             let spacing = index.local_spacing_by_slot(SPACING_K);
             timings.spacing_secs = clock.elapsed().as_secs_f64();
@@ -199,7 +218,7 @@ fn propagate_indexed(
             } else {
                 Orientation::TowardsNearestCamera(&centres)
             };
-            let result = estimate_normals_by_slot(
+            let result = estimate_packed_normals_by_slot(
                 index,
                 &NormalParams {
                     k: params.normal_k,
@@ -251,12 +270,7 @@ fn propagate_indexed(
         timings.growing_secs = clock.elapsed().as_secs_f64();
         Some(result)
     };
-    if estimated_normals {
-        let clock = Instant::now();
-        cloud.normals = Some(index.to_cloud_order(&slot_normals));
-        timings.normals_secs += clock.elapsed().as_secs_f64();
-    }
-    Ok(PropagateReport {
+    let report = PropagateReport {
         summary: summarize(
             &projected_counts,
             &count_classes(&cloud.labels.class),
@@ -267,7 +281,8 @@ fn propagate_indexed(
         estimated_normals,
         outliers,
         timings,
-    })
+    };
+    Ok((report, estimated_normals.then_some(slot_normals)))
 }
 
 /// Fuses the class maps into the cloud's labels (and the instance maps into its instance
@@ -293,8 +308,7 @@ fn fuse_into_labels(
     if !instance_maps.is_empty() {
         let instances = fuse(instance_maps);
         for p in &instances.provenance {
-            let i = p.point as usize;
-            cloud.labels.instance[i] = u32::from(instances.class[i]);
+            cloud.labels.instance[p.point as usize] = u32::from(p.class);
         }
     }
     projected
@@ -313,7 +327,7 @@ fn map_images(
     cloud: &PointCloud,
     index: &SpatialIndex,
     spacing: Vec<f32>,
-    slot_normals: &[[f32; 3]],
+    slot_normals: &[PackedNormal],
     images: &[MaskedImage<'_>],
     params: &PropagateParams,
     timings: &mut PropagateTimings,
@@ -322,7 +336,7 @@ fn map_images(
     let bounds = CullBounds::of(index.sorted_positions());
     let points = MappingPoints {
         positions: index.sorted_positions(),
-        normals: Some(slot_normals),
+        normals: Some(NormalColumn::Packed(slot_normals)),
         ids: Some(index.original()),
         origin: cloud.origin,
         bounds: Some(&bounds),

@@ -57,6 +57,8 @@ pub struct BenchReport {
     pub fusion_secs: f64,
     /// Region growing.
     pub growing_secs: f64,
+    /// Positions and estimated normals back into cloud order.
+    pub restore_secs: f64,
     /// Waves and points grown.
     pub grown_points: usize,
     /// Writing the annotated PLY.
@@ -136,6 +138,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     report.mapping_secs_per_image = t.mapping_secs.clone();
     report.fusion_secs = t.fusion_secs;
     report.growing_secs = t.growing_secs;
+    report.restore_secs = t.restore_secs;
     report.grown_points = result.growing.map_or(0, |g| g.grown);
 
     let out = std::env::temp_dir().join(format!("ashlar-bench-out-{}.ply", std::process::id()));
@@ -192,6 +195,7 @@ fn table(r: &BenchReport) -> String {
         "region growing      {:8.3} s ({} points grown)\n",
         r.growing_secs, r.grown_points
     );
+    out += &format!("back to cloud order {:8.3} s\n", r.restore_secs);
     out += &format!("write PLY           {:8.3} s\n", r.write_secs);
     out += &format!(
         "peak memory         {:8.1} B/point ({:.1} of them the masks)\n",

@@ -239,6 +239,10 @@ fn timings_table(report: &PropagateReport, load_secs: f64, write_secs: f64) -> S
         );
     }
     out += &format!("growing     {:8.3} s\n", t.growing_secs);
+    out += &format!(
+        "restore     {:8.3} s (back into cloud order)\n",
+        t.restore_secs
+    );
     out += &format!("write       {write_secs:8.3} s\n");
     out
 }

@@ -41,6 +41,7 @@ use std::ops::ControlFlow;
 
 use rayon::prelude::*;
 
+use super::packed_normal::PackedNormal;
 use super::scatter;
 use super::spatial_index::SpatialIndex;
 use crate::model::{LabelSource, PointLabels};
@@ -112,19 +113,22 @@ impl GrowingParams {
     }
 }
 
-/// Per-point normals and the order they come in.
+/// Per-point normals and the order they come in. Growth reads them packed
+/// ([`PackedNormal`]: 6 B/point for as long as it runs).
 #[derive(Clone, Copy, Debug)]
 pub enum Normals<'a> {
-    /// In cloud order (growth copies them into slot order).
+    /// In cloud order (growth copies them into slot order, packed).
     CloudOrder(&'a [[f32; 3]]),
-    /// Already in the index's slot order (as mapping used them), read in place.
-    SlotOrder(&'a [[f32; 3]]),
+    /// Already in the index's slot order and packed (as mapping used them), read in
+    /// place.
+    SlotOrder(&'a [PackedNormal]),
 }
 
 impl Normals<'_> {
     fn len(&self) -> usize {
         match self {
-            Self::CloudOrder(n) | Self::SlotOrder(n) => n.len(),
+            Self::CloudOrder(n) => n.len(),
+            Self::SlotOrder(n) => n.len(),
         }
     }
 }
@@ -241,7 +245,7 @@ pub fn grow_regions(
                 .map(|join| index.original()[join.slot as usize]),
         );
         write_joins(labels, &added_points, &added);
-        state.commit(index, &added);
+        state.commit(&added);
         result.class_counts = state.class_counts();
         let report = WaveProgress {
             wave: result.waves,

@@ -537,12 +537,15 @@ fn waves_match_the_naive_rule() {
     let floor_len = floor.len();
     let positions = [floor, ramp].concat();
     let tilt = 1.0 / (0.9f32 * 0.9 + 0.44 * 0.44).sqrt();
+    // Growth judges packed normals: the scene's are ones packing keeps exactly, so the
+    // naive rule sees the very same normals.
+    let ramp_normal = PackedNormal::pack([-0.44 * tilt, 0.0, 0.9 * tilt]).unpack();
     let normals: Vec<[f32; 3]> = (0..positions.len())
         .map(|i| {
             if i < floor_len {
                 [0.0, 0.0, 1.0]
             } else {
-                [-0.44 * tilt, 0.0, 0.9 * tilt]
+                ramp_normal
             }
         })
         .collect();
@@ -580,7 +583,7 @@ fn waves_match_the_naive_rule() {
             "{reference:?}: the scene grows over several waves"
         );
         let index = scene.index();
-        let slot_normals = index.to_slot_order(&scene.normals);
+        let slot_normals = index.to_slot_order_with(&scene.normals, |n| PackedNormal::pack(*n));
         let in_slot_order = GrowingInput {
             normals: Normals::SlotOrder(&slot_normals),
             ..scene.input()

@@ -20,6 +20,7 @@ use rayon::prelude::*;
 use super::members::{Criteria, Member, Members};
 use super::{ClassCount, GrowingInput, GrowingParams, NormalReference, Normals};
 use crate::algo::color::{Lab, delta_e76_squared, srgb_to_lab};
+use crate::algo::packed_normal::PackedNormal;
 use crate::algo::spatial_index::{LevelCells, SpatialIndex};
 
 /// Marks a class id that does not grow.
@@ -82,9 +83,8 @@ impl ClassState {
 
 /// Growth state in slot order.
 pub(super) struct State<'a> {
-    class: Vec<u16>,
     open: Vec<bool>,
-    normals: Cow<'a, [[f32; 3]]>,
+    normals: Cow<'a, [PackedNormal]>,
     /// Colours in slot order (3 B/point; CIELAB is computed where a candidate is judged,
     /// instead of being kept for every point at 12 B).
     colors: Option<Vec<[u8; 3]>>,
@@ -92,7 +92,11 @@ pub(super) struct State<'a> {
     open_per_run: Vec<u32>,
     classes: Vec<ClassState>,
     class_index: Vec<u16>,
+    /// The slots of the members that grow the next wave, ascending.
     frontier: Vec<u32>,
+    /// The class (index into `classes`) of each frontier member: the only class lookups
+    /// growth makes, so no class column is kept per point.
+    frontier_class: Vec<u16>,
     levels: LevelCells,
     /// The occupied runs of each run's 3×3×3 block: `block[block_start[r]..block_start[r + 1]]`.
     block: Vec<u32>,
@@ -116,6 +120,8 @@ struct Group {
 pub(super) struct Joined {
     /// Its slot.
     pub slot: u32,
+    /// Its fine cell.
+    cell: u32,
     /// The class it joins.
     pub class: u16,
     /// `1 − ΔE / threshold` (1 without colours).
@@ -146,122 +152,112 @@ impl<'a> State<'a> {
         class_in_cloud_order: &[u16],
         params: &GrowingParams,
     ) -> Self {
-        let class = index.to_slot_order(class_in_cloud_order);
-        let eligible = input.eligible.map(|e| index.to_slot_order(e));
-        let open: Vec<bool> = class
-            .par_iter()
-            .enumerate()
-            .map(|(s, &c)| c == 0 && eligible.as_ref().is_none_or(|e| e[s]))
-            .collect();
+        // The classes in slot order are needed only to find the open points and the
+        // seeds: they are dropped before the per-point columns growth keeps are made.
+        let (open, classes, class_index, frontier, frontier_class) = {
+            let class = index.to_slot_order(class_in_cloud_order);
+            let eligible = input.eligible.map(|e| index.to_slot_order(e));
+            let open: Vec<bool> = class
+                .par_iter()
+                .enumerate()
+                .map(|(s, &c)| c == 0 && eligible.as_ref().is_none_or(|e| e[s]))
+                .collect();
+            let (classes, class_index) = growing_classes(&class, params);
+            let class_of = |slot: u32| class_index[usize::from(class[slot as usize])];
+            let frontier: Vec<u32> = (0..class.len() as u32)
+                .into_par_iter()
+                .filter(|&slot| class_of(slot) != NOT_GROWING)
+                .collect();
+            let frontier_class: Vec<u16> = frontier.par_iter().map(|&s| class_of(s)).collect();
+            (open, classes, class_index, frontier, frontier_class)
+        };
         let normals = match input.normals {
-            Normals::CloudOrder(n) => Cow::Owned(index.to_slot_order(n)),
+            Normals::CloudOrder(n) => {
+                Cow::Owned(index.to_slot_order_with(n, |n| PackedNormal::pack(*n)))
+            }
             Normals::SlotOrder(n) => Cow::Borrowed(n),
         };
         let colors = input.colors.map(|c| index.to_slot_order(c));
-        let lab_at = |slot: usize| lab_in(colors.as_deref(), slot);
-        let open_per_cell: Vec<u32> = (0..index.cell_count())
+        let mut state = Self {
+            open,
+            normals,
+            colors,
+            open_per_cell: Vec::new(),
+            group_of_run: Vec::new(),
+            open_per_run: Vec::new(),
+            classes,
+            class_index,
+            frontier,
+            frontier_class,
+            levels: run_level(index, params.radius_m()),
+            block: Vec::new(),
+            block_start: Vec::new(),
+        };
+        state.seed_class_sums(params);
+        state.open_per_cell = (0..index.cell_count())
             .into_par_iter()
-            .map(|id| index.cell_slots(id).filter(|&s| open[s]).count() as u32)
+            .map(|id| index.cell_slots(id).filter(|&s| state.open[s]).count() as u32)
             .collect();
-        let levels = run_level(index, params.radius_m());
-        let open_per_run: Vec<u32> = (0..levels.run_count())
+        let levels = &state.levels;
+        state.open_per_run = (0..levels.run_count())
             .into_par_iter()
-            .map(|run| levels.cells(run).map(|id| open_per_cell[id]).sum())
+            .map(|run| levels.cells(run).map(|id| state.open_per_cell[id]).sum())
             .collect();
-        let (block, block_start) = block_runs(index, &levels);
+        (state.block, state.block_start) = block_runs(index, levels);
+        state.group_of_run = vec![NO_GROUP; levels.run_count()];
+        state
+    }
 
-        let present = class
-            .par_chunks(1 << 16)
-            .fold(
-                || vec![false; usize::from(u16::MAX) + 1],
-                |mut present, chunk| {
-                    chunk.iter().for_each(|&c| present[usize::from(c)] = true);
-                    present
-                },
-            )
-            .reduce_with(|mut a, b| {
-                a.iter_mut().zip(b).for_each(|(x, y)| *x |= y);
-                a
-            })
-            .unwrap_or_default();
-        let mut class_index = vec![NOT_GROWING; usize::from(u16::MAX) + 1];
-        let mut classes = Vec::new();
-        for id in 1..u16::MAX {
-            let allowed = params
-                .classes
-                .as_ref()
-                .is_none_or(|list| list.contains(&id));
-            if present.get(usize::from(id)) == Some(&true) && allowed {
-                class_index[usize::from(id)] = classes.len() as u16;
-                classes.push(ClassState {
-                    id,
-                    count: 0,
-                    lab_sum: [0.0; 3],
-                    normal_sum: [0.0; 3],
-                    mean_lab: [0.0; 3],
-                    mean_normal: [0.0; 3],
-                    max_delta_e: params.max_delta_e,
-                });
-            }
-        }
-        // The seeds are the first frontier. Their sums are taken over fixed chunks and
-        // added up in chunk order, so they do not depend on the thread count.
-        let class_of = |slot: u32| class_index[usize::from(class[slot as usize])];
-        let frontier: Vec<u32> = (0..class.len() as u32)
-            .into_par_iter()
-            .filter(|&slot| class_of(slot) != NOT_GROWING)
-            .collect();
-        let parts: Vec<Vec<ClassState>> = frontier
-            .par_chunks(SEED_CHUNK)
-            .map(|chunk| {
-                let mut part = classes.clone();
-                for &slot in chunk {
-                    let ci = usize::from(class_of(slot));
-                    part[ci].add(lab_at(slot as usize), normals[slot as usize]);
+    /// The classes' starting colours, normals and colour thresholds, from the seeds (the
+    /// first frontier). Sums are taken over fixed chunks and added up in chunk order, so
+    /// they do not depend on the thread count.
+    fn seed_class_sums(&mut self, params: &GrowingParams) {
+        let colors = self.colors.as_deref();
+        let lab_at = |slot: u32| lab_in(colors, slot as usize);
+        let seeds = || {
+            self.frontier
+                .par_chunks(SEED_CHUNK)
+                .zip(self.frontier_class.par_chunks(SEED_CHUNK))
+        };
+        let parts: Vec<Vec<ClassState>> = seeds()
+            .map(|(slots, classes)| {
+                let mut part = self.classes.clone();
+                for (&slot, &ci) in slots.iter().zip(classes) {
+                    let normal = self.normals[slot as usize].unpack();
+                    part[usize::from(ci)].add(lab_at(slot), normal);
                 }
                 part
             })
             .collect();
         for part in &parts {
-            classes.iter_mut().zip(part).for_each(|(c, p)| c.merge(p));
+            self.classes
+                .iter_mut()
+                .zip(part)
+                .for_each(|(c, p)| c.merge(p));
         }
-        classes.iter_mut().for_each(ClassState::update_means);
-        if colors.is_some() {
-            let parts: Vec<Vec<f64>> = frontier
-                .par_chunks(SEED_CHUNK)
-                .map(|chunk| {
-                    let mut spread2 = vec![0.0f64; classes.len()];
-                    for &slot in chunk {
-                        let ci = usize::from(class_of(slot));
-                        let lab = lab_at(slot as usize).unwrap_or_default();
-                        spread2[ci] += f64::from(delta_e76_squared(lab, classes[ci].mean_lab));
-                    }
-                    spread2
-                })
-                .collect();
-            let mut spread2 = vec![0.0f64; classes.len()];
-            for part in parts {
-                spread2.iter_mut().zip(part).for_each(|(sum, x)| *sum += x);
-            }
-            for (c, sum) in classes.iter_mut().zip(spread2) {
-                let spread = (sum / c.count.max(1) as f64).sqrt() as f32;
-                c.max_delta_e = params.delta_e_threshold(spread);
-            }
+        self.classes.iter_mut().for_each(ClassState::update_means);
+        if colors.is_none() {
+            return;
         }
-        Self {
-            class,
-            open,
-            normals,
-            colors,
-            open_per_cell,
-            group_of_run: vec![NO_GROUP; levels.run_count()],
-            open_per_run,
-            classes,
-            class_index,
-            frontier,
-            levels,
-            block,
-            block_start,
+        let means: Vec<Lab> = self.classes.iter().map(|c| c.mean_lab).collect();
+        let parts: Vec<Vec<f64>> = seeds()
+            .map(|(slots, classes)| {
+                let mut spread2 = vec![0.0f64; means.len()];
+                for (&slot, &ci) in slots.iter().zip(classes) {
+                    let ci = usize::from(ci);
+                    let lab = lab_at(slot).unwrap_or_default();
+                    spread2[ci] += f64::from(delta_e76_squared(lab, means[ci]));
+                }
+                spread2
+            })
+            .collect();
+        let mut spread2 = vec![0.0f64; means.len()];
+        for part in parts {
+            spread2.iter_mut().zip(part).for_each(|(sum, x)| *sum += x);
+        }
+        for (c, sum) in self.classes.iter_mut().zip(spread2) {
+            let spread = (sum / c.count.max(1) as f64).sqrt() as f32;
+            c.max_delta_e = params.delta_e_threshold(spread);
         }
     }
 
@@ -282,17 +278,24 @@ impl<'a> State<'a> {
         if self.frontier.is_empty() || radius.is_nan() || radius <= 0.0 {
             return Vec::new();
         }
-        let run_of = |slot: u32| self.levels.run_of(index.cell_of(slot as usize));
+        // The frontier ascends by slot and every run is one slot range, so each group is
+        // found with one search for its first member's cell.
         let mut groups: Vec<Group> = Vec::new();
         let mut start = 0;
-        for chunk in self.frontier.chunk_by(|a, b| run_of(*a) == run_of(*b)) {
+        while start < self.frontier.len() {
+            let run = self
+                .levels
+                .run_of(index.cell_of(self.frontier[start] as usize));
+            let cells = self.levels.cells(run);
+            let end_slot = index.cell_slots(cells.end - 1).end;
+            let len = self.frontier[start..].partition_point(|&s| (s as usize) < end_slot);
             groups.push(Group {
-                run: run_of(chunk[0]),
-                members: start..start + chunk.len(),
+                run,
+                members: start..start + len,
                 lo: [0.0; 3],
                 hi: [0.0; 3],
             });
-            start += chunk.len();
+            start += len;
         }
         let positions = index.sorted_positions();
         groups.par_iter_mut().for_each(|group| {
@@ -385,15 +388,18 @@ impl<'a> State<'a> {
             if box_box_gap2(group.lo, group.hi, lo, hi) > criteria.radius2 {
                 continue;
             }
-            for &m in &self.frontier[group.members.clone()] {
+            let members = group.members.clone();
+            for (&m, &class) in self.frontier[members.clone()]
+                .iter()
+                .zip(&self.frontier_class[members])
+            {
                 let m = m as usize;
                 let position = positions[m];
                 if box_gap2(position, lo, hi) > criteria.radius2 {
                     continue;
                 }
-                let class = self.class_index[usize::from(self.class[m])];
                 let normal = match criteria.reference {
-                    NormalReference::Local => self.normals[m],
+                    NormalReference::Local => self.normals[m].unpack(),
                     NormalReference::Global => self.classes[usize::from(class)].mean_normal,
                 };
                 if normal != [0.0; 3] {
@@ -427,7 +433,7 @@ impl<'a> State<'a> {
             for slot in index.cell_slots(id).filter(|&s| self.open[s]) {
                 // Geometry first: most candidates (57 % on the benchmark) have no member
                 // in reach that accepts them, and then need no colour at all.
-                let (q, nq) = (positions[slot], self.normals[slot]);
+                let (q, nq) = (positions[slot], self.normals[slot].unpack());
                 accepting.clear();
                 accepting.extend(
                     near.runs
@@ -461,6 +467,7 @@ impl<'a> State<'a> {
                     };
                     joined.push(Joined {
                         slot: slot as u32,
+                        cell: id as u32,
                         class: state.id,
                         confidence,
                         lab,
@@ -486,25 +493,69 @@ impl<'a> State<'a> {
     }
 
     /// Makes a wave's points members and the next frontier.
-    pub(super) fn commit(&mut self, index: &SpatialIndex, added: &[Joined]) {
+    pub(super) fn commit(&mut self, added: &[Joined]) {
         self.frontier.clear();
+        self.frontier_class.clear();
         for &Joined {
-            slot, class, lab, ..
+            slot,
+            cell,
+            class,
+            lab,
+            ..
         } in added
         {
-            let s = slot as usize;
-            self.class[s] = class;
+            let (s, cell) = (slot as usize, cell as usize);
             self.open[s] = false;
-            let cell = index.cell_of(s);
             self.open_per_cell[cell] -= 1;
             self.open_per_run[self.levels.run_of(cell)] -= 1;
             let ci = usize::from(self.class_index[usize::from(class)]);
             let lab = self.colors.is_some().then_some(lab);
-            self.classes[ci].add(lab, self.normals[s]);
+            self.classes[ci].add(lab, self.normals[s].unpack());
             self.frontier.push(slot);
+            self.frontier_class.push(ci as u16);
         }
         self.classes.iter_mut().for_each(ClassState::update_means);
     }
+}
+
+/// The classes that grow (present among the points and allowed by `params`), and the
+/// index into them of every class id ([`NOT_GROWING`] for the others).
+fn growing_classes(class: &[u16], params: &GrowingParams) -> (Vec<ClassState>, Vec<u16>) {
+    let present = class
+        .par_chunks(1 << 16)
+        .fold(
+            || vec![false; usize::from(u16::MAX) + 1],
+            |mut present, chunk| {
+                chunk.iter().for_each(|&c| present[usize::from(c)] = true);
+                present
+            },
+        )
+        .reduce_with(|mut a, b| {
+            a.iter_mut().zip(b).for_each(|(x, y)| *x |= y);
+            a
+        })
+        .unwrap_or_default();
+    let mut class_index = vec![NOT_GROWING; usize::from(u16::MAX) + 1];
+    let mut classes = Vec::new();
+    for id in 1..u16::MAX {
+        let allowed = params
+            .classes
+            .as_ref()
+            .is_none_or(|list| list.contains(&id));
+        if present.get(usize::from(id)) == Some(&true) && allowed {
+            class_index[usize::from(id)] = classes.len() as u16;
+            classes.push(ClassState {
+                id,
+                count: 0,
+                lab_sum: [0.0; 3],
+                normal_sum: [0.0; 3],
+                mean_lab: [0.0; 3],
+                mean_normal: [0.0; 3],
+                max_delta_e: params.max_delta_e,
+            });
+        }
+    }
+    (classes, class_index)
 }
 
 /// The CIELAB colour of `slot` in slot-ordered `colors`, if there are colours.

@@ -45,6 +45,7 @@ mod splat_plan;
 
 use rayon::prelude::*;
 
+use crate::algo::packed_normal::NormalColumn;
 use crate::algo::spatial_index::finite_box;
 use crate::model::{Camera, PointCloud};
 use cone::ViewCone;
@@ -81,7 +82,7 @@ pub struct MappingPoints<'a> {
     /// Local positions (the cloud's frame), one per row.
     pub positions: &'a [[f32; 3]],
     /// Unit normals per row, for the view angle fusion weighs.
-    pub normals: Option<&'a [[f32; 3]]>,
+    pub normals: Option<NormalColumn<'a>>,
     /// The cloud index of each row, a permutation of `0..positions.len()`; `None` when
     /// row `i` is point `i`.
     pub ids: Option<&'a [u32]>,
@@ -110,7 +111,7 @@ impl<'a> MappingPoints<'a> {
     pub fn of_cloud(cloud: &'a PointCloud) -> Self {
         Self {
             positions: &cloud.positions,
-            normals: cloud.normals.as_deref(),
+            normals: cloud.normals.as_deref().map(NormalColumn::Float),
             ids: None,
             origin: cloud.origin,
             bounds: None,

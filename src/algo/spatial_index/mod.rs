@@ -24,6 +24,7 @@
 mod cell_table;
 mod levels;
 mod morton;
+mod permute;
 mod query;
 
 use rayon::prelude::*;
@@ -63,7 +64,6 @@ pub struct SpatialIndex {
     original: Vec<u32>,
     cell_keys: Vec<u64>,
     cell_start: Vec<u32>,
-    cell_of_slot: Vec<u32>,
     table: CellTable,
 }
 
@@ -71,48 +71,43 @@ impl SpatialIndex {
     /// Indexes `positions` (a cloud's local coordinates).
     pub fn build(positions: &[[f32; 3]], params: &IndexParams) -> Self {
         let positions = &positions[..positions.len().min(u32::MAX as usize)];
-        let Some((min, max)) = finite_bounds(positions) else {
-            return Self::default();
-        };
+        // Without a finite position, every point lands in the one cell at the origin.
+        let (min, max) = finite_bounds(positions).unwrap_or(([0.0; 3], [0.0; 3]));
         let extent = (0..3).map(|a| max[a] - min[a]).fold(0.0f32, f32::max);
         let cell_size = choose_cell_size(positions, min, extent, params)
             .max(extent / morton::MAX_COORD as f32)
             .max(f32::MIN_POSITIVE);
-        let mut keyed: Vec<(u64, u32)> = positions
-            .par_iter()
-            .enumerate()
-            .map(|(i, p)| (morton::encode(cell_coords(p, min, cell_size)), i as u32))
-            .collect();
-        keyed.par_sort_unstable();
-
-        let original: Vec<u32> = keyed.par_iter().map(|&(_, i)| i).collect();
+        let dims = ((extent / cell_size).floor() as u32).saturating_add(1);
+        let top_level = 32 - (dims - 1).leading_zeros();
+        let key_of = |p: &[f32; 3]| morton::encode(cell_coords(p, min, cell_size));
+        let (original, cell_keys, cell_start) = sort_by_cell(positions, top_level, key_of);
         let sorted_positions: Vec<[f32; 3]> = original
             .par_iter()
             .map(|&i| positions[i as usize])
             .collect();
-        let mut cell_keys = Vec::new();
-        let mut cell_start = Vec::new();
-        let mut cell_of_slot = Vec::with_capacity(keyed.len());
-        for (slot, &(key, _)) in keyed.iter().enumerate() {
-            if cell_keys.last() != Some(&key) {
-                cell_keys.push(key);
-                cell_start.push(slot as u32);
-            }
-            cell_of_slot.push((cell_keys.len() - 1) as u32);
-        }
-        cell_start.push(keyed.len() as u32);
-        let dims = ((extent / cell_size).floor() as u32).saturating_add(1);
         Self {
             cell_size,
             min,
-            top_level: 32 - (dims - 1).leading_zeros(),
+            top_level,
             positions: sorted_positions,
             original,
             table: CellTable::new(&cell_keys),
             cell_keys,
             cell_start,
-            cell_of_slot,
         }
+    }
+
+    /// Ends the index: its positions put back into cloud order in place (no second copy,
+    /// but one sequential walk), and the cloud index of each slot for putting other
+    /// slot-ordered columns back ([`cloud_order`]). The cells are freed first.
+    pub fn into_cloud_positions(self) -> (Vec<[f32; 3]>, Vec<u32>) {
+        let Self {
+            mut positions,
+            original,
+            ..
+        } = self;
+        permute::to_cloud_order_in_place(&mut positions, &original);
+        (positions, original)
     }
 
     /// Number of indexed points.
@@ -147,32 +142,24 @@ impl SpatialIndex {
 
     /// Reorders a per-point column from cloud order into slot order.
     pub fn to_slot_order<T: Copy + Send + Sync>(&self, values: &[T]) -> Vec<T> {
+        self.to_slot_order_with(values, |&v| v)
+    }
+
+    /// [`Self::to_slot_order`], storing each value as `f` makes it (e.g. packed).
+    pub fn to_slot_order_with<T: Sync, U: Send>(
+        &self,
+        values: &[T],
+        f: impl Fn(&T) -> U + Sync,
+    ) -> Vec<U> {
         self.original
             .par_iter()
-            .map(|&i| values[i as usize])
+            .map(|&i| f(&values[i as usize]))
             .collect()
     }
 
     /// Reorders a per-slot column back into cloud order.
-    ///
-    /// The index keeps no cloud index → slot map (4 B/point for as long as it lives): the
-    /// values are scattered through the slot → cloud index map, one range of cloud
-    /// indices per task ([`super::scatter`]).
     pub fn to_cloud_order<T: Copy + Send + Sync>(&self, values: &[T]) -> Vec<T> {
-        assert_eq!(values.len(), self.original.len(), "one value per slot");
-        let Some(&first) = values.first() else {
-            return Vec::new();
-        };
-        let mut out = vec![first; values.len()];
-        let part = super::scatter::part_len(values.len());
-        out.par_chunks_mut(part)
-            .enumerate()
-            .for_each(|(task, range)| {
-                for (k, j) in super::scatter::in_part(&self.original, task * part, range.len()) {
-                    range[j] = values[k];
-                }
-            });
-        out
+        cloud_order(&self.original, values)
     }
 
     /// Per-point local spacing in slot order: the mean distance to the `k` nearest other
@@ -204,6 +191,38 @@ impl SpatialIndex {
     }
 }
 
+/// Reorders a per-slot column back into cloud order, `original[slot]` being the cloud
+/// index of each slot.
+///
+/// No cloud index → slot map is kept (4 B/point for as long as the index lives): the
+/// values are scattered through `original`, one range of cloud indices per task
+/// ([`super::scatter`]).
+pub fn cloud_order<T: Copy + Send + Sync>(original: &[u32], values: &[T]) -> Vec<T> {
+    cloud_order_with(original, values, |&v| v)
+}
+
+/// [`cloud_order`], storing each value as `f` makes it (e.g. unpacked).
+pub fn cloud_order_with<T: Sync, U: Copy + Send + Sync>(
+    original: &[u32],
+    values: &[T],
+    f: impl Fn(&T) -> U + Sync,
+) -> Vec<U> {
+    assert_eq!(values.len(), original.len(), "one value per slot");
+    let Some(first) = values.first().map(&f) else {
+        return Vec::new();
+    };
+    let mut out = vec![first; values.len()];
+    let part = super::scatter::part_len(values.len());
+    out.par_chunks_mut(part)
+        .enumerate()
+        .for_each(|(task, range)| {
+            for (k, j) in super::scatter::in_part(original, task * part, range.len()) {
+                range[j] = f(&values[k]);
+            }
+        });
+    out
+}
+
 /// The mean distance from `slot` to the first `k` of its ascending `neighbours` other than
 /// itself (0 when there are none): [`SpatialIndex::local_spacing_by_slot`], also taken
 /// from the neighbourhoods normals are estimated from.
@@ -214,6 +233,56 @@ pub(crate) fn spacing_of(slot: usize, neighbours: &[SlotNeighbor], k: usize) -> 
         .take(k)
         .fold((0.0f32, 0u32), |(s, c), n| (s + n.0.sqrt(), c + 1));
     if count == 0 { 0.0 } else { sum / count as f32 }
+}
+
+/// The slot order of `positions` sorted by (cell key, cloud index): the cloud index of
+/// each slot, the occupied cells' keys and their first slots (with the end appended).
+///
+/// Keys of a grid `2^top_level` cells wide fit in `3 × top_level` bits; when they and the
+/// point index fit in 64 bits together, one `u64` per point is sorted (8 B/point at the
+/// index build's peak instead of 16 for a `(key, index)` pair).
+fn sort_by_cell(
+    positions: &[[f32; 3]],
+    top_level: u32,
+    key_of: impl Fn(&[f32; 3]) -> u64 + Sync,
+) -> (Vec<u32>, Vec<u64>, Vec<u32>) {
+    let index_bits = u64::BITS - (positions.len().max(2) as u64 - 1).leading_zeros();
+    let mut cell_keys = Vec::new();
+    let mut cell_start = Vec::new();
+    let mut note = |slot: usize, key: u64| {
+        if cell_keys.last() != Some(&key) {
+            cell_keys.push(key);
+            cell_start.push(slot as u32);
+        }
+    };
+    let original: Vec<u32> = if 3 * top_level + index_bits <= u64::BITS {
+        let mask = (1u64 << index_bits) - 1;
+        let mut packed: Vec<u64> = positions
+            .par_iter()
+            .enumerate()
+            .map(|(i, p)| key_of(p) << index_bits | i as u64)
+            .collect();
+        packed.par_sort_unstable();
+        packed
+            .iter()
+            .enumerate()
+            .for_each(|(slot, &k)| note(slot, k >> index_bits));
+        packed.par_iter().map(|&k| (k & mask) as u32).collect()
+    } else {
+        let mut keyed: Vec<(u64, u32)> = positions
+            .par_iter()
+            .enumerate()
+            .map(|(i, p)| (key_of(p), i as u32))
+            .collect();
+        keyed.par_sort_unstable();
+        keyed
+            .iter()
+            .enumerate()
+            .for_each(|(slot, &(key, _))| note(slot, key));
+        keyed.par_iter().map(|&(_, i)| i).collect()
+    };
+    cell_start.push(positions.len() as u32);
+    (original, cell_keys, cell_start)
 }
 
 /// Bounds of the finite positions, `None` when there are none.

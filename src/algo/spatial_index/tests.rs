@@ -179,4 +179,39 @@ fn degenerate_inputs_do_not_panic() {
     assert!(out.is_empty());
     index.radius([0.0; 3], 10.0, &mut out);
     assert_eq!(out.len(), 2);
+
+    // Without any finite position every point is still indexed (and given back), but no
+    // query finds one.
+    let all_nan = [[f32::NAN; 3]; 5];
+    let index = SpatialIndex::build(&all_nan, &IndexParams::default());
+    assert_eq!((index.len(), index.cell_count()), (5, 1));
+    index.knn([0.0; 3], 2, &mut out);
+    assert!(out.is_empty());
+    let (back, original) = index.into_cloud_positions();
+    assert_eq!((back.len(), original.len()), (5, 5));
+    assert!(back.iter().flatten().all(|c| c.is_nan()));
+}
+
+/// Sorting packed `u64`s (key and point index in one word) orders the points exactly as
+/// sorting `(key, index)` pairs does: same slots, cell keys and cell starts.
+#[test]
+fn packed_and_paired_sorts_agree() {
+    let mut rng = Rng::new(21);
+    let points = mixed_cloud(&mut rng);
+    let (min, size) = ([-1.0, -1.0, -1.0], 0.05);
+    let key_of = |p: &[f32; 3]| morton::encode(cell_coords(p, min, size));
+    let top_level = 11; // 45 / 0.05 = 900 cells per axis: 33 key bits, 13 index bits.
+    let index_bits = u64::BITS - (points.len() as u64 - 1).leading_zeros();
+    assert!(3 * top_level + index_bits <= 64, "the packed path is taken");
+    let packed = sort_by_cell(&points, top_level, key_of);
+    // 63 key bits leave no room for the index: the paired path.
+    let paired = sort_by_cell(&points, morton::BITS, key_of);
+    assert_eq!(packed, paired);
+    assert!(packed.1.len() > 100, "many cells");
+    let keys: Vec<u64> = packed
+        .0
+        .iter()
+        .map(|&i| key_of(&points[i as usize]))
+        .collect();
+    assert!(keys.windows(2).all(|w| w[0] <= w[1]), "slots ascend by key");
 }
