@@ -415,6 +415,15 @@ impl<'a> State<'a> {
             return Vec::new();
         }
         scratch.block.sort_unstable_by_key(|m| m.class);
+        // The members' box: a cell farther than `r` from it has no member in reach,
+        // found with one test instead of one per member.
+        let (mut block_lo, mut block_hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+        for m in &scratch.block {
+            for a in 0..3 {
+                block_lo[a] = block_lo[a].min(m.position[a]);
+                block_hi[a] = block_hi[a].max(m.position[a]);
+            }
+        }
 
         let mut joined = Vec::new();
         let Scratch {
@@ -424,6 +433,9 @@ impl<'a> State<'a> {
             open_cells,
         } = scratch;
         for &(id, (cell_lo, cell_hi)) in &*open_cells {
+            if box_box_gap2(cell_lo, cell_hi, block_lo, block_hi) > criteria.radius2 {
+                continue;
+            }
             near.fill(block, |m| {
                 box_gap2(m.position, cell_lo, cell_hi) <= criteria.radius2
             });

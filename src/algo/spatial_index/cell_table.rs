@@ -1,8 +1,10 @@
 //! An open-addressing hash table from a fine cell's Morton key to its cell number.
 //!
-//! Linear probing at a load factor ≤ 1/2 with Fibonacci hashing (Knuth, TAOCP vol. 3
+//! Linear probing at a load factor ≤ 2/3 with Fibonacci hashing (Knuth, TAOCP vol. 3
 //! §6.4): the occupied cells of a surface scan are sparse in their bounding box, so a dense
-//! 3D array would not fit, and lookups of empty neighbour cells must stay cheap.
+//! 3D array would not fit, and lookups of empty neighbour cells must stay cheap. Between
+//! 1/3 and 2/3 full, the table is half the size it was at 1/4 to 1/2 (24 MiB instead of
+//! 48 for the 1.1 M cells of the 8 M-point benchmark), and k-NN was no slower.
 
 /// Marks an empty slot; Morton keys use 63 bits, so no key equals it.
 const EMPTY: u64 = u64::MAX;
@@ -18,7 +20,7 @@ pub struct CellTable {
 impl CellTable {
     /// Builds the table for `keys` (unique), mapping `keys[i]` to `i`.
     pub fn new(keys: &[u64]) -> Self {
-        let capacity = (2 * keys.len()).next_power_of_two().max(16);
+        let capacity = (3 * keys.len() / 2).next_power_of_two().max(16);
         let mut table = Self {
             keys: vec![EMPTY; capacity],
             cells: vec![0; capacity],
