@@ -9,11 +9,11 @@
 //! lowest class id. A point's confidence is the winner's share of all its votes. Sums run
 //! in (point, class, view) order, so results never depend on thread count.
 //!
-//! Provenance, per labelled point: the number of views that voted for the winner and a
-//! bitset of those views (views 0..64; later views are counted but get no bit);
-//! [`count_views_seen`] gives every point's number of views that saw it (labelled pixel
-//! or not). The result lists labelled points only: a dense column per point would be
-//! 8 B/point at propagation's memory peak, for the few points an image labels.
+//! Provenance, per labelled point: the number of views that saw it (labelled pixel or
+//! not), the number that voted for the winner, and a bitset of those (views 0..64; later
+//! views are counted but get no bit). The result lists labelled points only: a dense
+//! column per point would be 8 B/point at propagation's memory peak, for the few points
+//! an image labels.
 
 use rayon::prelude::*;
 
@@ -62,6 +62,8 @@ pub struct Provenance {
     pub class: u16,
     /// The winner's share of the point's vote weight.
     pub confidence: f32,
+    /// Views in which the point is visible.
+    pub views_seen: u16,
     /// Views that voted for the winning class.
     pub views_agreeing: u16,
     /// Bit `v` set when view `v` (< 64) voted for the winning class.
@@ -73,19 +75,6 @@ pub struct Provenance {
 pub struct FusionResult {
     /// Every labelled point, ascending point index.
     pub provenance: Vec<Provenance>,
-}
-
-impl FusionResult {
-    /// The label of `point`, if a vote labelled it.
-    pub fn get(&self, point: u32) -> Option<&Provenance> {
-        let at = self.provenance.partition_point(|p| p.point < point);
-        self.provenance.get(at).filter(|p| p.point == point)
-    }
-
-    /// The winning class of `point` (0 = no vote).
-    pub fn class(&self, point: u32) -> u16 {
-        self.get(point).map_or(0, |p| p.class)
-    }
 }
 
 /// One vote: (point, class, view, weight).
@@ -142,6 +131,7 @@ pub fn fuse_views(point_count: usize, views: &[ViewInput], params: &FusionParams
             point,
             class: winners[0].1,
             confidence: share,
+            views_seen: views_seeing(views, point),
             views_agreeing: winners.len().min(usize::from(u16::MAX)) as u16,
             agreeing_views: winners
                 .iter()
@@ -152,20 +142,19 @@ pub fn fuse_views(point_count: usize, views: &[ViewInput], params: &FusionParams
     result
 }
 
-/// How many of the views see each point of a `point_count` cloud.
-pub fn count_views_seen(point_count: usize, views: &[ViewInput]) -> Vec<u16> {
-    let mut seen = vec![0u16; point_count];
-    seen.par_chunks_mut(64).enumerate().for_each(|(w, counts)| {
-        for view in views {
-            let Some(&word) = view.mapping.visible.get(w) else {
-                continue;
-            };
-            for (bit, count) in counts.iter_mut().enumerate() {
-                *count = count.saturating_add((word >> bit & 1) as u16);
-            }
-        }
-    });
-    seen
+/// How many of the views see `point`.
+fn views_seeing(views: &[ViewInput], point: u32) -> u16 {
+    let (word, bit) = (point as usize / 64, point % 64);
+    let seen = views
+        .iter()
+        .filter(|v| {
+            v.mapping
+                .visible
+                .get(word)
+                .is_some_and(|w| w >> bit & 1 == 1)
+        })
+        .count();
+    seen.min(usize::from(u16::MAX)) as u16
 }
 
 /// Writes fused labels into a cloud's label columns as [`LabelSource::Projected`];
@@ -200,6 +189,24 @@ pub fn apply_fusion(
 mod tests {
     use super::*;
     use crate::algo::projection::Observation;
+
+    /// The label of `point`; panics when no vote labelled it.
+    fn label_of(fused: &FusionResult, point: u32) -> Provenance {
+        *fused
+            .provenance
+            .iter()
+            .find(|p| p.point == point)
+            .expect("labelled")
+    }
+
+    /// The winning class of `point` (0 = no vote).
+    fn class_of(fused: &FusionResult, point: u32) -> u16 {
+        fused
+            .provenance
+            .iter()
+            .find(|p| p.point == point)
+            .map_or(0, |p| p.class)
+    }
 
     fn view(
         point_count: usize,
@@ -247,25 +254,22 @@ mod tests {
         ];
         let fused = fuse_views(100, &views, &FusionParams::default());
         // Point 0: A 90 vs B 0.4 · 75 = 30 → 2 with 90/120.
-        assert_eq!(fused.class(0), 2);
-        assert!((fused.get(0).unwrap().confidence - 0.75).abs() < 1e-6);
+        assert_eq!(class_of(&fused, 0), 2);
+        assert!((label_of(&fused, 0).confidence - 0.75).abs() < 1e-6);
         // Point 1: A 90 vs B 0.4 · 500 = 200 → 3 with 200/290.
-        assert_eq!(fused.class(1), 3);
-        assert!((fused.get(1).unwrap().confidence - 200.0 / 290.0).abs() < 1e-6);
-        assert_eq!(fused.class(70), 3);
-        assert_eq!(fused.get(70).unwrap().confidence, 1.0);
-        assert_eq!(fused.class(5), 0);
-        let seen = count_views_seen(100, &views);
-        assert_eq!(&seen[..2], &[2, 2]);
-        assert_eq!(seen[5], 1);
-        assert_eq!(seen[70], 1);
-        assert_eq!(seen[3], 0);
-        let p: Vec<(u32, u16, u64)> = fused
+        assert_eq!(class_of(&fused, 1), 3);
+        assert!((label_of(&fused, 1).confidence - 200.0 / 290.0).abs() < 1e-6);
+        assert_eq!(class_of(&fused, 70), 3);
+        assert_eq!(label_of(&fused, 70).confidence, 1.0);
+        assert_eq!(class_of(&fused, 5), 0);
+        // Point 5 is seen by A on an unlabelled pixel: seen, not labelled.
+        assert_eq!(fused.provenance.iter().find(|p| p.point == 5), None);
+        let p: Vec<(u32, u16, u16, u64)> = fused
             .provenance
             .iter()
-            .map(|p| (p.point, p.views_agreeing, p.agreeing_views))
+            .map(|p| (p.point, p.views_seen, p.views_agreeing, p.agreeing_views))
             .collect();
-        assert_eq!(p, vec![(0, 1, 0b01), (1, 1, 0b10), (70, 1, 0b10)]);
+        assert_eq!(p, vec![(0, 2, 1, 0b01), (1, 2, 1, 0b10), (70, 1, 1, 0b10)]);
 
         // Without the geometric factors only the mask confidence counts.
         let flat = FusionParams {
@@ -274,8 +278,8 @@ mod tests {
             ..FusionParams::default()
         };
         let fused = fuse_views(100, &views, &flat);
-        assert_eq!(fused.class(1), 2);
-        assert!((fused.get(1).unwrap().confidence - 1.0 / 1.4).abs() < 1e-6);
+        assert_eq!(class_of(&fused, 1), 2);
+        assert!((label_of(&fused, 1).confidence - 1.0 / 1.4).abs() < 1e-6);
     }
 
     #[test]
@@ -293,14 +297,18 @@ mod tests {
             },
         ];
         let fused = fuse_views(3, &views, &FusionParams::default());
-        assert_eq!(fused.class(0), 5);
-        assert_eq!(fused.get(0).unwrap().confidence, 0.5);
-        assert_eq!(fused.class(1), 6, "the cos 0.05 vote is below min_view_cos");
+        assert_eq!(class_of(&fused, 0), 5);
+        assert_eq!(label_of(&fused, 0).confidence, 0.5);
+        assert_eq!(
+            class_of(&fused, 1),
+            6,
+            "the cos 0.05 vote is below min_view_cos"
+        );
         let strict = FusionParams {
             min_confidence: 0.6,
             ..FusionParams::default()
         };
-        assert_eq!(fuse_views(3, &views, &strict).class(0), 0);
+        assert_eq!(class_of(&fuse_views(3, &views, &strict), 0), 0);
         // Out-of-range observations are ignored, not a panic.
         let wild = view(3, &[], &[(99, 2, 1.0, 1.0)]);
         let fused = fuse_views(

@@ -30,11 +30,6 @@ impl PackedNormal {
     pub fn flipped(self) -> Self {
         Self(self.0.map(|c| -c))
     }
-
-    /// Whether this is the zero normal (no estimate).
-    pub fn is_zero(self) -> bool {
-        self.0 == [0; 3]
-    }
 }
 
 /// A column of normals, one per row: as a cloud holds them, or packed.
@@ -47,19 +42,6 @@ pub enum NormalColumn<'a> {
 }
 
 impl NormalColumn<'_> {
-    /// Rows in the column.
-    pub fn len(&self) -> usize {
-        match self {
-            Self::Float(n) => n.len(),
-            Self::Packed(n) => n.len(),
-        }
-    }
-
-    /// Whether the column is empty.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-
     /// The normal of row `row`.
     pub fn get(&self, row: usize) -> Option<[f32; 3]> {
         match self {
@@ -93,11 +75,11 @@ mod tests {
             let packed = PackedNormal::pack(n);
             worst = worst.max(angle_rad(packed.unpack(), n));
             assert_eq!(PackedNormal::pack(n.map(|c| -c)), packed.flipped());
-            assert!(!packed.is_zero());
+            assert_ne!(packed, PackedNormal::default());
         }
         assert!(worst < 3e-5, "worst error {worst} rad");
         assert!(worst > 0.0, "packing rounds");
-        assert!(PackedNormal::pack([0.0; 3]).is_zero());
+        assert_eq!(PackedNormal::pack([0.0; 3]), PackedNormal::default());
         assert_eq!(PackedNormal::pack([0.0; 3]).unpack(), [0.0; 3]);
         assert_eq!(
             PackedNormal::pack([0.0, -1.0, 0.0]).unpack(),
