@@ -176,9 +176,8 @@ fn decode(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::io::ply::tests::{binary_file, temp};
+    use crate::io::ply::tests::{annotated_cloud, binary_file, temp};
     use crate::io::ply::{PlyWriteOptions, PositionType, read_whole, with_body, write_point_cloud};
-    use crate::model::{ExtraProperty, LabelSource, ScalarArray};
 
     /// What the whole-file reader makes of `path`.
     fn whole(path: &Path) -> Result<PointCloud, FormatError> {
@@ -187,29 +186,9 @@ mod tests {
 
     /// A cloud with every column the reader fills, 1001 points.
     fn annotated(origin: nalgebra::Vector3<f64>) -> PointCloud {
-        let n = 1001;
-        let mut cloud = PointCloud {
-            origin,
-            positions: (0..n)
-                .map(|i| {
-                    let t = i as f32;
-                    [t * 0.01, (t * 0.37).sin(), -t * 0.002]
-                })
-                .collect(),
-            colors: Some((0..n).map(|i| [i as u8, (i >> 8) as u8, 7]).collect()),
-            normals: Some((0..n).map(|i| [0.0, (i as f32).cos(), 1.0]).collect()),
-            ..PointCloud::default()
-        };
-        cloud.labels.class = (0..n).map(|i| (i % 9) as u16).collect();
-        cloud.labels.instance = (0..n).map(|i| i as u32).collect();
-        cloud.labels.source = (0..n)
-            .map(|i| LabelSource::from_u8((i % 4) as u8).unwrap())
-            .collect();
-        cloud.labels.confidence = (0..n).map(|i| i as f32 / n as f32).collect();
-        cloud.extras.push(ExtraProperty {
-            name: "flags".into(),
-            values: ScalarArray::U8((0..n).map(|i| (i * 7) as u8).collect()),
-        });
+        let mut cloud = annotated_cloud(1001);
+        cloud.origin = origin;
+        cloud.normals = Some((0..1001).map(|i| [0.0, (i as f32).cos(), 1.0]).collect());
         cloud
     }
 

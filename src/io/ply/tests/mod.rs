@@ -23,6 +23,32 @@ pub(super) fn binary_file(format: &str, elements: &str, data: &[u8]) -> (Vec<u8>
     (file, start)
 }
 
+/// A cloud of `n` points with colours, every label column and a `flags` extra, each
+/// value different from its neighbours'.
+pub(super) fn annotated_cloud(n: usize) -> PointCloud {
+    let mut cloud = PointCloud {
+        positions: (0..n)
+            .map(|i| {
+                let t = i as f32;
+                [t * 0.01, (t * 0.37).sin(), -t * 0.002]
+            })
+            .collect(),
+        colors: Some((0..n).map(|i| [i as u8, (i >> 8) as u8, 7]).collect()),
+        ..PointCloud::default()
+    };
+    cloud.labels.class = (0..n).map(|i| (i % 9) as u16).collect();
+    cloud.labels.instance = (0..n).map(|i| i as u32).collect();
+    cloud.labels.source = (0..n)
+        .map(|i| LabelSource::from_u8((i % 4) as u8).unwrap())
+        .collect();
+    cloud.labels.confidence = (0..n).map(|i| i as f32 / n as f32).collect();
+    cloud.extras.push(ExtraProperty {
+        name: "flags".into(),
+        values: ScalarArray::U8((0..n).map(|i| (i * 7) as u8).collect()),
+    });
+    cloud
+}
+
 /// Reads a written copy of `cloud` back.
 fn rewrite(cloud: &PointCloud, name: &str) -> PointCloud {
     let out = temp(name);
@@ -212,32 +238,14 @@ fn little_endian_colour_spellings_and_scaling() {
 
 #[test]
 fn large_cloud_round_trips_through_parallel_decode() {
-    let n = 100_003;
-    let world: Vec<[f64; 3]> = (0..n)
-        .map(|i| {
-            let t = i as f64;
-            [t * 0.01, (t * 0.37).sin(), -t * 0.002]
-        })
-        .collect();
-    let mut cloud = PointCloud {
-        positions: world.iter().map(|p| p.map(|v| v as f32)).collect(),
-        ..PointCloud::default()
-    };
-    cloud.colors = Some((0..n).map(|i| [i as u8, (i >> 8) as u8, 7]).collect());
-    cloud.labels.class = (0..n).map(|i| (i % 9) as u16).collect();
-    cloud.labels.instance = (0..n).map(|i| i as u32).collect();
-    cloud.labels.source = (0..n)
-        .map(|i| LabelSource::from_u8((i % 4) as u8).unwrap())
-        .collect();
-    cloud.labels.confidence = (0..n).map(|i| i as f32 / n as f32).collect();
-    cloud.extras.push(ExtraProperty {
-        name: "scalar_intensity".into(),
-        values: ScalarArray::F32((0..n).map(|i| i as f32 * 0.5).collect()),
-    });
-    cloud.extras.push(ExtraProperty {
-        name: "flags".into(),
-        values: ScalarArray::U8((0..n).map(|i| (i * 7) as u8).collect()),
-    });
+    let mut cloud = annotated_cloud(100_003);
+    cloud.extras.insert(
+        0,
+        ExtraProperty {
+            name: "scalar_intensity".into(),
+            values: ScalarArray::F32((0..100_003).map(|i| i as f32 * 0.5).collect()),
+        },
+    );
     let again = rewrite(&cloud, "large.ply");
     assert_eq!(again, cloud);
     // And once more through the reader's own output.
