@@ -97,7 +97,13 @@ pub(super) struct State<'a> {
     /// The class (index into `classes`) of each frontier member: the only class lookups
     /// growth makes, so no class column is kept per point.
     frontier_class: Vec<u16>,
+    /// The frontier by run, ascending, with each run's members and their box.
+    groups: Vec<Group>,
     levels: LevelCells,
+    /// The low corner of each run's cell (its edge is `run_edge`), found once instead of
+    /// by a Morton decode at every wave that considers the run.
+    run_lo: Vec<[f32; 3]>,
+    run_edge: f32,
     /// The occupied runs of each run's 3×3×3 block: `block[block_start[r]..block_start[r + 1]]`.
     block: Vec<u32>,
     block_start: Vec<u32>,
@@ -122,6 +128,8 @@ pub(super) struct Joined {
     pub slot: u32,
     /// Its fine cell.
     cell: u32,
+    /// Its position.
+    position: [f32; 3],
     /// The class it joins.
     pub class: u16,
     /// `1 − ΔE / threshold` (1 without colours).
@@ -189,7 +197,10 @@ impl<'a> State<'a> {
             class_index,
             frontier,
             frontier_class,
+            groups: Vec::new(),
             levels: run_level(index, params.radius_m()),
+            run_lo: Vec::new(),
+            run_edge: 0.0,
             block: Vec::new(),
             block_start: Vec::new(),
         };
@@ -203,6 +214,12 @@ impl<'a> State<'a> {
             .into_par_iter()
             .map(|run| levels.cells(run).map(|id| state.open_per_cell[id]).sum())
             .collect();
+        state.groups = seed_groups(index, levels, &state.frontier);
+        state.run_lo = (0..levels.run_count())
+            .into_par_iter()
+            .map(|run| index.level_box(levels.cells(run).start, levels.level()).0)
+            .collect();
+        state.run_edge = index.cell_size() * (1u64 << levels.level()) as f32;
         (state.block, state.block_start) = block_runs(index, levels);
         state.group_of_run = vec![NO_GROUP; levels.run_count()];
         state
@@ -278,43 +295,12 @@ impl<'a> State<'a> {
         if self.frontier.is_empty() || radius.is_nan() || radius <= 0.0 {
             return Vec::new();
         }
-        // The frontier ascends by slot and every run is one slot range, so each group is
-        // found with one search for its first member's cell.
-        let mut groups: Vec<Group> = Vec::new();
-        let mut start = 0;
-        while start < self.frontier.len() {
-            let run = self
-                .levels
-                .run_of(index.cell_of(self.frontier[start] as usize));
-            let cells = self.levels.cells(run);
-            let end_slot = index.cell_slots(cells.end - 1).end;
-            let len = self.frontier[start..].partition_point(|&s| (s as usize) < end_slot);
-            groups.push(Group {
-                run,
-                members: start..start + len,
-                lo: [0.0; 3],
-                hi: [0.0; 3],
-            });
-            start += len;
-        }
-        let positions = index.sorted_positions();
-        groups.par_iter_mut().for_each(|group| {
-            let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
-            for &m in &self.frontier[group.members.clone()] {
-                let p = positions[m as usize];
-                for a in 0..3 {
-                    lo[a] = lo[a].min(p[a]);
-                    hi[a] = hi[a].max(p[a]);
-                }
-            }
-            (group.lo, group.hi) = (lo, hi);
-        });
+        let groups = std::mem::take(&mut self.groups);
         for (g, group) in groups.iter().enumerate() {
             self.group_of_run[group.run] = g as u32;
         }
 
         let this = &*self;
-        let level = self.levels.level();
         let radius2 = radius * radius;
         let mut targets: Vec<u32> = groups
             .par_iter()
@@ -322,7 +308,8 @@ impl<'a> State<'a> {
                 this.block_runs(group.run)
                     .filter(move |&r| {
                         this.open_per_run[r] > 0 && {
-                            let (lo, hi) = index.level_box(this.levels.cells(r).start, level);
+                            let lo = this.run_lo[r];
+                            let hi = lo.map(|x| x + this.run_edge);
                             box_box_gap2(group.lo, group.hi, lo, hi) <= radius2
                         }
                     })
@@ -480,6 +467,7 @@ impl<'a> State<'a> {
                     joined.push(Joined {
                         slot: slot as u32,
                         cell: id as u32,
+                        position: q,
                         class: state.id,
                         confidence,
                         lab,
@@ -508,9 +496,11 @@ impl<'a> State<'a> {
     pub(super) fn commit(&mut self, added: &[Joined]) {
         self.frontier.clear();
         self.frontier_class.clear();
+        self.groups.clear();
         for &Joined {
             slot,
             cell,
+            position,
             class,
             lab,
             ..
@@ -519,7 +509,13 @@ impl<'a> State<'a> {
             let (s, cell) = (slot as usize, cell as usize);
             self.open[s] = false;
             self.open_per_cell[cell] -= 1;
-            self.open_per_run[self.levels.run_of(cell)] -= 1;
+            let run = self.levels.run_of(cell);
+            self.open_per_run[run] -= 1;
+            let at = self.frontier.len();
+            match self.groups.last_mut() {
+                Some(group) if group.run == run => group.add(at, position),
+                _ => self.groups.push(Group::new(run, at, position)),
+            }
             let ci = usize::from(self.class_index[usize::from(class)]);
             let lab = self.colors.is_some().then_some(lab);
             self.classes[ci].add(lab, self.normals[s].unpack());
@@ -573,6 +569,48 @@ fn growing_classes(class: &[u16], params: &GrowingParams) -> (Vec<ClassState>, V
 /// The CIELAB colour of `slot` in slot-ordered `colors`, if there are colours.
 fn lab_in(colors: Option<&[[u8; 3]]>, slot: usize) -> Option<Lab> {
     colors.map(|c| srgb_to_lab(c[slot]))
+}
+
+/// The groups of the seeds (a frontier ascending by slot): each run is one slot range,
+/// so its members are found with two searches.
+fn seed_groups(index: &SpatialIndex, levels: &LevelCells, frontier: &[u32]) -> Vec<Group> {
+    let positions = index.sorted_positions();
+    (0..levels.run_count())
+        .into_par_iter()
+        .filter_map(|run| {
+            let cells = levels.cells(run);
+            let first = index.cell_slots(cells.start).start;
+            let last = index.cell_slots(cells.end - 1).end;
+            let start = frontier.partition_point(|&s| (s as usize) < first);
+            let end = start + frontier[start..].partition_point(|&s| (s as usize) < last);
+            let mut members = (start..end).map(|k| (k, positions[frontier[k] as usize]));
+            let (k, p) = members.next()?;
+            let mut group = Group::new(run, k, p);
+            members.for_each(|(k, p)| group.add(k, p));
+            Some(group)
+        })
+        .collect()
+}
+
+impl Group {
+    /// A group of one member: frontier entry `at`, at `position`.
+    fn new(run: usize, at: usize, position: [f32; 3]) -> Self {
+        Self {
+            run,
+            members: at..at + 1,
+            lo: position,
+            hi: position,
+        }
+    }
+
+    /// Adds frontier entry `at` (the one after the group's last) at `position`.
+    fn add(&mut self, at: usize, position: [f32; 3]) {
+        self.members.end = at + 1;
+        for (a, x) in position.into_iter().enumerate() {
+            self.lo[a] = self.lo[a].min(x);
+            self.hi[a] = self.hi[a].max(x);
+        }
+    }
 }
 
 /// Points a run should hold on average: smaller runs make the per-run bookkeeping (block

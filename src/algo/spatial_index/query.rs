@@ -106,14 +106,6 @@ impl SpatialIndex {
         self.cell_start[id] as usize..self.cell_start[id + 1] as usize
     }
 
-    /// The fine cell holding `slot` (a binary search over the cells: the index keeps no
-    /// cell per slot, which would be 4 B/point for as long as it lives).
-    pub(crate) fn cell_of(&self, slot: usize) -> usize {
-        self.cell_start
-            .partition_point(|&start| start as usize <= slot)
-            - 1
-    }
-
     /// Grid coordinates of the level-`level` cell holding fine cell `id`.
     pub(crate) fn coarse_coords(&self, id: usize, level: u32) -> [u32; 3] {
         morton::decode(self.cell_keys[id] >> (3 * level))
