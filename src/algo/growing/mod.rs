@@ -238,14 +238,20 @@ pub fn grow_regions(
         }
         result.waves += 1;
         result.grown += added.len();
-        added_points.clear();
-        added_points.par_extend(
-            added
-                .par_iter()
-                .map(|join| index.original()[join.slot as usize]),
+        // The labels and the growth state are disjoint: the sequential commit runs beside
+        // the parallel label writes.
+        rayon::join(
+            || state.commit(&added),
+            || {
+                added_points.clear();
+                added_points.par_extend(
+                    added
+                        .par_iter()
+                        .map(|join| index.original()[join.slot as usize]),
+                );
+                write_joins(labels, &added_points, &added);
+            },
         );
-        write_joins(labels, &added_points, &added);
-        state.commit(&added);
         result.class_counts = state.class_counts();
         let report = WaveProgress {
             wave: result.waves,
