@@ -100,10 +100,9 @@ pub(super) struct State<'a> {
     /// The frontier by run, ascending, with each run's members and their box.
     groups: Vec<Group>,
     levels: LevelCells,
-    /// The low corner of each run's cell (its edge is `run_edge`), found once instead of
-    /// by a Morton decode at every wave that considers the run.
-    run_lo: Vec<[f32; 3]>,
-    run_edge: f32,
+    /// The box of each run's cell, found once instead of by a Morton decode at every
+    /// wave that considers the run.
+    run_box: Vec<CellBox>,
     /// The occupied runs of each run's 3×3×3 block: `block[block_start[r]..block_start[r + 1]]`.
     block: Vec<u32>,
     block_start: Vec<u32>,
@@ -199,8 +198,7 @@ impl<'a> State<'a> {
             frontier_class,
             groups: Vec::new(),
             levels: run_level(index, params.radius_m()),
-            run_lo: Vec::new(),
-            run_edge: 0.0,
+            run_box: Vec::new(),
             block: Vec::new(),
             block_start: Vec::new(),
         };
@@ -215,11 +213,10 @@ impl<'a> State<'a> {
             .map(|run| levels.cells(run).map(|id| state.open_per_cell[id]).sum())
             .collect();
         state.groups = seed_groups(index, levels, &state.frontier);
-        state.run_lo = (0..levels.run_count())
+        state.run_box = (0..levels.run_count())
             .into_par_iter()
-            .map(|run| index.level_box(levels.cells(run).start, levels.level()).0)
+            .map(|run| index.level_box(levels.cells(run).start, levels.level()))
             .collect();
-        state.run_edge = index.cell_size() * (1u64 << levels.level()) as f32;
         (state.block, state.block_start) = block_runs(index, levels);
         state.group_of_run = vec![NO_GROUP; levels.run_count()];
         state
@@ -308,8 +305,7 @@ impl<'a> State<'a> {
                 this.block_runs(group.run)
                     .filter(move |&r| {
                         this.open_per_run[r] > 0 && {
-                            let lo = this.run_lo[r];
-                            let hi = lo.map(|x| x + this.run_edge);
+                            let (lo, hi) = this.run_box[r];
                             box_box_gap2(group.lo, group.hi, lo, hi) <= radius2
                         }
                     })
