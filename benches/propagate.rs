@@ -11,7 +11,7 @@ use std::ops::ControlFlow;
 use std::time::Instant;
 
 use ashlar::algo::fusion::{FusionParams, ViewInput, apply_fusion, fuse_views};
-use ashlar::algo::growing::{GrowingInput, GrowingParams, Normals, grow_regions};
+use ashlar::algo::growing::{Colors, GrowingInput, GrowingParams, Normals, grow_regions};
 use ashlar::algo::normals::{NormalParams, Orientation, estimate_normals};
 use ashlar::algo::outliers::{OutlierParams, remove_statistical_outliers};
 use ashlar::algo::projection::{ClassMask, MappingParams, Spacing, map_image};
@@ -238,7 +238,7 @@ fn main() {
     };
     let input = GrowingInput {
         normals: Normals::CloudOrder(normals),
-        colors: cloud.colors.as_deref(),
+        colors: cloud.colors.as_deref().map(Colors::CloudOrder),
         eligible: Some(&outliers.inlier),
     };
     let result = time("region growing", || {

@@ -230,6 +230,7 @@ mod tests {
                 })
                 .collect(),
             grid_cell_px: 1,
+            depth_grid_bytes: 0,
         }
     }
 

@@ -10,6 +10,7 @@
 
 pub mod color;
 pub mod damage;
+mod freed_memory;
 pub mod fusion;
 pub mod growing;
 pub mod normals;

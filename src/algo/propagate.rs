@@ -8,9 +8,12 @@
 use std::ops::ControlFlow;
 use std::time::Instant;
 
+use rayon::prelude::*;
+
+use super::freed_memory;
 use super::fusion::{FusionParams, ViewInput, apply_fusion, fuse_views};
 use super::growing::{
-    GrowingInput, GrowingParams, GrowingResult, Normals, WaveProgress, grow_regions,
+    Colors, GrowingInput, GrowingParams, GrowingResult, Normals, WaveProgress, grow_regions,
 };
 use super::normals::{NormalParams, Orientation, estimate_packed_normals_by_slot};
 use super::outliers::{OutlierParams, remove_statistical_outliers};
@@ -18,7 +21,7 @@ use super::packed_normal::{NormalColumn, PackedNormal};
 use super::projection::{
     ClassMask, CullBounds, MappingParams, MappingPoints, MappingResult, Spacing, map_points,
 };
-use super::spatial_index::{IndexParams, SpatialIndex, cloud_order_with};
+use super::spatial_index::{IndexParams, SpatialIndex};
 use super::summary::{PropagationSummary, count_classes, summarize};
 use crate::model::{Camera, LabelImage, LabelSet, PointCloud};
 
@@ -115,6 +118,9 @@ pub struct PropagateReport {
     pub estimated_normals: bool,
     /// Outliers excluded from growth.
     pub outliers: usize,
+    /// The most depth-grid memory one image's mapping held, bytes (an image buffer, like
+    /// the masks; for memory accounting).
+    pub depth_grid_bytes: usize,
     /// Time per stage.
     pub timings: PropagateTimings,
 }
@@ -144,54 +150,69 @@ pub fn propagate(
     params: &PropagateParams,
     progress: impl FnMut(&WaveProgress) -> ControlFlow<()>,
 ) -> Result<PropagateReport, PropagateError> {
+    // Each stage starts on the pages the previous one freed (see `freed_memory`), the
+    // caller's loading included.
+    freed_memory::return_to_os();
     let clock = Instant::now();
     // While propagation runs, the index holds the only copy of the positions (in slot
     // order: 12 B/point less at the peak); the cloud gets them back, bit for bit, on every
     // return. Clouds beyond the index's 2³² points keep their own.
     let lend = cloud.len() <= u32::MAX as usize;
-    let index = if lend {
+    let mut index = if lend {
         let positions = std::mem::take(&mut cloud.positions);
-        SpatialIndex::build(&positions, &IndexParams::default())
+        SpatialIndex::build_owning(positions, &IndexParams::default())
     } else {
         SpatialIndex::build(&cloud.positions, &IndexParams::default())
     };
-    let timings = PropagateTimings {
-        index_secs: clock.elapsed().as_secs_f64(),
-        ..PropagateTimings::default()
-    };
-    let outcome = propagate_indexed(cloud, &index, images, label_set, params, timings, progress);
-    // Back into cloud order: the positions in place (the index's cells are freed first),
-    // then the estimated normals, unpacked.
+    // The colours are held in slot order too, which is how growth reads them (it would
+    // otherwise copy them: 3 B/point at the peak).
+    let slot_colors = cloud.colors.take().map(|c| index.to_slot_order(&c));
+    freed_memory::return_to_os();
+    let index_secs = clock.elapsed().as_secs_f64();
+    let outcome = propagate_indexed(
+        cloud,
+        &mut index,
+        slot_colors.as_deref(),
+        images,
+        label_set,
+        params,
+        progress,
+    );
+    // Back into cloud order: the colours and the (still packed) estimated normals
+    // through the index's slot map, no wider than they are now; then the positions in
+    // place, after the index's cells are freed; then the normals are unpacked.
     let clock = Instant::now();
-    let original;
-    let order: &[u32] = if lend {
-        let positions;
-        (positions, original) = index.into_cloud_positions();
-        cloud.positions = positions;
-        &original
-    } else {
-        index.original()
+    let (outcome, slot_normals) = match outcome {
+        Ok((report, normals)) => (Ok(report), normals),
+        Err(error) => (Err(error), None),
     };
-    outcome.map(|(mut report, slot_normals)| {
-        if let Some(normals) = slot_normals {
-            cloud.normals = Some(cloud_order_with(order, &normals, |n| n.unpack()));
-        }
+    cloud.colors = slot_colors.map(|c| index.to_cloud_order(&c));
+    let packed_normals = slot_normals.map(|n| index.to_cloud_order(&n));
+    if lend {
+        cloud.positions = index.into_cloud_positions();
+    }
+    freed_memory::return_to_os();
+    cloud.normals = packed_normals.map(|n| n.par_iter().map(|p| p.unpack()).collect());
+    outcome.map(|mut report| {
+        report.timings.index_secs = index_secs;
         report.timings.restore_secs = clock.elapsed().as_secs_f64();
         report
     })
 }
 
-/// [`propagate`] over a built index (the cloud's positions may be lent to it: this never
-/// reads them); the normals it estimated, in slot order.
+/// [`propagate`] over a built index (the cloud's positions may be lent to it, and its
+/// colours are `slot_colors`: this never reads either); the normals it estimated, in slot
+/// order.
 fn propagate_indexed(
     cloud: &mut PointCloud,
-    index: &SpatialIndex,
+    index: &mut SpatialIndex,
+    slot_colors: Option<&[[u8; 3]]>,
     images: &[MaskedImage<'_>],
     label_set: &LabelSet,
     params: &PropagateParams,
-    mut timings: PropagateTimings,
     progress: impl FnMut(&WaveProgress) -> ControlFlow<()>,
 ) -> Result<(PropagateReport, Option<Vec<PackedNormal>>), PropagateError> {
+    let mut timings = PropagateTimings::default();
     // Mapping and growth read the normals in the index's slot order, packed (6 B/point,
     // see `packed_normal`); estimated ones stay so until growth is done, so the
     // cloud-order `f32` column never sits beside them.
@@ -231,6 +252,18 @@ fn propagate_indexed(
         }
     };
 
+    let mut outliers = 0;
+    let eligible = params.outliers.as_ref().map(|outlier_params| {
+        let clock = Instant::now();
+        let result = remove_statistical_outliers(index, outlier_params);
+        outliers = result.removed;
+        timings.outliers_secs = clock.elapsed().as_secs_f64();
+        result.inlier
+    });
+    // Those were the last neighbour queries: mapping and growth walk cells and runs.
+    index.release_neighbour_queries();
+    freed_memory::return_to_os();
+
     let (class_maps, instance_maps) = map_images(
         cloud,
         index,
@@ -241,20 +274,17 @@ fn propagate_indexed(
         &mut timings,
     )?;
 
+    let depth_grid_bytes = (class_maps.iter().chain(&instance_maps))
+        .map(|(mapping, _)| mapping.depth_grid_bytes)
+        .max()
+        .unwrap_or(0);
+    freed_memory::return_to_os();
     let clock = Instant::now();
     let projected = fuse_into_labels(cloud, &class_maps, &instance_maps, &params.fusion);
     drop((class_maps, instance_maps));
+    freed_memory::return_to_os();
     timings.fusion_secs = clock.elapsed().as_secs_f64();
     let projected_counts = count_classes(&cloud.labels.class);
-
-    let mut outliers = 0;
-    let eligible = params.outliers.as_ref().map(|outlier_params| {
-        let clock = Instant::now();
-        let result = remove_statistical_outliers(index, outlier_params);
-        outliers = result.removed;
-        timings.outliers_secs = clock.elapsed().as_secs_f64();
-        result.inlier
-    });
 
     let growing = if params.skip_growing {
         None
@@ -262,12 +292,13 @@ fn propagate_indexed(
         let clock = Instant::now();
         let input = GrowingInput {
             normals: Normals::SlotOrder(&slot_normals),
-            colors: cloud.colors.as_deref(),
+            colors: slot_colors.map(Colors::SlotOrder),
             eligible: eligible.as_deref(),
         };
         let result = grow_regions(index, &input, &mut cloud.labels, &params.growing, progress)
             .map_err(|e| PropagateError::Growing(e.to_string()))?;
         timings.growing_secs = clock.elapsed().as_secs_f64();
+        freed_memory::return_to_os();
         Some(result)
     };
     let report = PropagateReport {
@@ -280,6 +311,7 @@ fn propagate_indexed(
         growing,
         estimated_normals,
         outliers,
+        depth_grid_bytes,
         timings,
     };
     Ok((report, estimated_normals.then_some(slot_normals)))
@@ -395,7 +427,8 @@ mod tests {
         let cloud = PointCloud {
             origin,
             positions,
-            colors: Some(vec![[120, 110, 100]; len]),
+            // One shade, with a last-bit pattern that shows any point given another's.
+            colors: Some((0..len).map(|i| [120 + (i % 3) as u8, 110, 100]).collect()),
             labels: PointLabels::unlabeled(len),
             ..PointCloud::default()
         };
@@ -406,12 +439,13 @@ mod tests {
         (cloud, pinhole((500, 500), 1000.0, [250.0, 250.0], pose))
     }
 
-    /// The index borrows the positions while propagating: they come back bit for bit, on
-    /// success and on error, and the estimated normals face the camera.
+    /// The index borrows the positions and colours while propagating: they come back bit
+    /// for bit, on success and on error, and the estimated normals face the camera.
     #[test]
     fn the_cloud_gets_its_positions_back_and_its_normals() {
         let (mut cloud, camera) = wall();
         let before = cloud.positions.clone();
+        let colors_before = cloud.colors.clone();
         // The mask labels the image's left half (x < 0 on the wall) as class 2.
         let mask = LabelImage {
             width: 500,
@@ -438,6 +472,7 @@ mod tests {
         };
         let report = run(&mut cloud, image).unwrap();
         assert_eq!(cloud.positions, before);
+        assert_eq!(cloud.colors, colors_before);
         let normals = cloud.normals.as_ref().expect("normals were estimated");
         assert_eq!(normals.len(), before.len());
         assert!(
@@ -466,6 +501,48 @@ mod tests {
             Err(PropagateError::Mapping { image: 0, .. })
         ));
         assert_eq!(cloud.positions, before);
+        assert_eq!(cloud.colors, colors_before);
         assert!(cloud.normals.is_none() && cloud.labels.class.iter().all(|&c| c == 0));
+    }
+
+    /// Estimated normals come back in cloud order: on a bent wall each point's normal is
+    /// the analytic one of its own position, facing the camera.
+    #[test]
+    fn estimated_normals_are_each_points_own() {
+        let (mut cloud, camera) = wall();
+        // z = 5 + 0.3 x²: the normal turns by up to 31° across the wall.
+        for p in &mut cloud.positions {
+            p[2] += 0.3 * p[0] * p[0];
+        }
+        let mask = LabelImage {
+            width: 500,
+            height: 500,
+            values: vec![0; 500 * 500],
+        };
+        let image = MaskedImage {
+            camera: &camera,
+            classes: &mask,
+            instances: None,
+            confidence: 1.0,
+        };
+        let params = PropagateParams {
+            skip_growing: true,
+            ..PropagateParams::default()
+        };
+        let labels = LabelSet::heritage_default();
+        propagate(&mut cloud, &[image], &labels, &params, |_| {
+            ControlFlow::Continue(())
+        })
+        .unwrap();
+        let normals = cloud.normals.as_ref().expect("normals were estimated");
+        let worst = (cloud.positions.iter().zip(normals))
+            .map(|(p, n)| {
+                let want = Vector3::new(0.6 * p[0], 0.0, -1.0).normalize();
+                want.dot(&Vector3::new(n[0], n[1], n[2]))
+                    .acos()
+                    .to_degrees()
+            })
+            .fold(0.0f32, f32::max);
+        assert!(worst < 5.0, "worst normal {worst:.1}° off");
     }
 }

@@ -68,6 +68,9 @@ pub struct BenchReport {
     /// The class masks' share of that peak, bytes per point (the memory target
     /// is per point *plus* the image buffers).
     pub mask_bytes_per_point: f64,
+    /// The other image buffers: the depth grids one image's mapping held at once, bytes
+    /// per point.
+    pub depth_grid_bytes_per_point: f64,
     /// Threads used.
     pub threads: usize,
 }
@@ -149,6 +152,8 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     report.peak_bytes_per_point =
         peak_rss_bytes().unwrap_or(0) as f64 / report.points.max(1) as f64;
     report.mask_bytes_per_point = mask_bytes as f64 / report.points.max(1) as f64;
+    report.depth_grid_bytes_per_point =
+        result.depth_grid_bytes as f64 / report.points.max(1) as f64;
 
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
@@ -198,8 +203,8 @@ fn table(r: &BenchReport) -> String {
     out += &format!("back to cloud order {:8.3} s\n", r.restore_secs);
     out += &format!("write PLY           {:8.3} s\n", r.write_secs);
     out += &format!(
-        "peak memory         {:8.1} B/point ({:.1} of them the masks)\n",
-        r.peak_bytes_per_point, r.mask_bytes_per_point
+        "peak memory         {:8.1} B/point (image buffers: masks {:.1}, depth grids {:.1})\n",
+        r.peak_bytes_per_point, r.mask_bytes_per_point, r.depth_grid_bytes_per_point
     );
     out
 }

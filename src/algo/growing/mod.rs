@@ -113,33 +113,39 @@ impl GrowingParams {
     }
 }
 
-/// Per-point normals and the order they come in. Growth reads them packed
-/// ([`PackedNormal`]: 6 B/point for as long as it runs).
+/// A per-point column growth reads and the order it comes in: in cloud order (growth
+/// makes its own slot-ordered copy) or already in the index's slot order (read in place).
 #[derive(Clone, Copy, Debug)]
-pub enum Normals<'a> {
-    /// In cloud order (growth copies them into slot order, packed).
-    CloudOrder(&'a [[f32; 3]]),
-    /// Already in the index's slot order and packed (as mapping used them), read in
-    /// place.
-    SlotOrder(&'a [PackedNormal]),
+pub enum Column<'a, C, S = C> {
+    /// In cloud order.
+    CloudOrder(&'a [C]),
+    /// In the index's slot order.
+    SlotOrder(&'a [S]),
 }
 
-impl Normals<'_> {
+impl<C, S> Column<'_, C, S> {
     fn len(&self) -> usize {
         match self {
-            Self::CloudOrder(n) => n.len(),
-            Self::SlotOrder(n) => n.len(),
+            Self::CloudOrder(c) => c.len(),
+            Self::SlotOrder(c) => c.len(),
         }
     }
 }
 
-/// Per-point columns growth reads; colours and eligibility in cloud order.
+/// Unit normals; growth reads them packed ([`PackedNormal`]: 6 B/point for as long as it
+/// runs), so slot-ordered ones come packed (as mapping used them).
+pub type Normals<'a> = Column<'a, [f32; 3], PackedNormal>;
+
+/// 8-bit RGB colours (3 B/point); slot-ordered ones save growth a copy.
+pub type Colors<'a> = Column<'a, [u8; 3]>;
+
+/// Per-point columns growth reads; eligibility in cloud order.
 #[derive(Clone, Copy, Debug)]
 pub struct GrowingInput<'a> {
     /// Unit normals, consistently oriented (e.g. towards the cameras).
     pub normals: Normals<'a>,
     /// Colours; without them the colour criterion is skipped.
-    pub colors: Option<&'a [[u8; 3]]>,
+    pub colors: Option<Colors<'a>>,
     /// Points that may be grown into (e.g. statistical-outlier inliers); `None` = all.
     pub eligible: Option<&'a [bool]>,
 }

@@ -17,7 +17,7 @@ impl Scene {
     fn input(&self) -> GrowingInput<'_> {
         GrowingInput {
             normals: Normals::CloudOrder(&self.normals),
-            colors: Some(&self.colors),
+            colors: Some(Colors::CloudOrder(&self.colors)),
             eligible: None,
         }
     }
@@ -584,8 +584,10 @@ fn waves_match_the_naive_rule() {
         );
         let index = scene.index();
         let slot_normals = index.to_slot_order_with(&scene.normals, |n| PackedNormal::pack(*n));
+        let slot_colors = index.to_slot_order(&scene.colors);
         let in_slot_order = GrowingInput {
             normals: Normals::SlotOrder(&slot_normals),
+            colors: Some(Colors::SlotOrder(&slot_colors)),
             ..scene.input()
         };
         for input in [scene.input(), in_slot_order] {

@@ -18,7 +18,7 @@ use std::ops::Range;
 use rayon::prelude::*;
 
 use super::members::{Criteria, Member, Members};
-use super::{ClassCount, GrowingInput, GrowingParams, NormalReference, Normals};
+use super::{ClassCount, Colors, GrowingInput, GrowingParams, NormalReference, Normals};
 use crate::algo::color::{Lab, delta_e76_squared, srgb_to_lab};
 use crate::algo::packed_normal::PackedNormal;
 use crate::algo::spatial_index::{LevelCells, SpatialIndex};
@@ -83,11 +83,11 @@ impl ClassState {
 
 /// Growth state in slot order.
 pub(super) struct State<'a> {
-    open: Vec<bool>,
+    open: OpenSlots,
     normals: Cow<'a, [PackedNormal]>,
     /// Colours in slot order (3 B/point; CIELAB is computed where a candidate is judged,
     /// instead of being kept for every point at 12 B).
-    colors: Option<Vec<[u8; 3]>>,
+    colors: Option<Cow<'a, [[u8; 3]]>>,
     open_per_cell: Vec<u32>,
     open_per_run: Vec<u32>,
     classes: Vec<ClassState>,
@@ -108,6 +108,32 @@ pub(super) struct State<'a> {
     block_start: Vec<u32>,
     /// The frontier group of each run during a wave ([`NO_GROUP`] otherwise).
     group_of_run: Vec<u32>,
+}
+
+/// The slots growth may still label, one bit each (a `bool` per point would be 7 MiB more
+/// at growth's peak on the 8 M-point benchmark).
+struct OpenSlots(Vec<u64>);
+
+impl OpenSlots {
+    /// The slots `0..len` for which `open` holds.
+    fn new(len: usize, open: impl Fn(usize) -> bool + Sync) -> Self {
+        let words = (0..len.div_ceil(64))
+            .into_par_iter()
+            .map(|w| {
+                let slots = w * 64..(w * 64 + 64).min(len);
+                slots.fold(0u64, |bits, s| bits | u64::from(open(s)) << (s % 64))
+            })
+            .collect();
+        Self(words)
+    }
+
+    fn contains(&self, slot: usize) -> bool {
+        self.0[slot / 64] >> (slot % 64) & 1 != 0
+    }
+
+    fn remove(&mut self, slot: usize) {
+        self.0[slot / 64] &= !(1 << (slot % 64));
+    }
 }
 
 /// The frontier members of one run in a wave.
@@ -164,11 +190,9 @@ impl<'a> State<'a> {
         let (open, classes, class_index, frontier, frontier_class) = {
             let class = index.to_slot_order(class_in_cloud_order);
             let eligible = input.eligible.map(|e| index.to_slot_order(e));
-            let open: Vec<bool> = class
-                .par_iter()
-                .enumerate()
-                .map(|(s, &c)| c == 0 && eligible.as_ref().is_none_or(|e| e[s]))
-                .collect();
+            let open = OpenSlots::new(class.len(), |s| {
+                class[s] == 0 && eligible.as_ref().is_none_or(|e| e[s])
+            });
             let (classes, class_index) = growing_classes(&class, params);
             let class_of = |slot: u32| class_index[usize::from(class[slot as usize])];
             let frontier: Vec<u32> = (0..class.len() as u32)
@@ -184,7 +208,10 @@ impl<'a> State<'a> {
             }
             Normals::SlotOrder(n) => Cow::Borrowed(n),
         };
-        let colors = input.colors.map(|c| index.to_slot_order(c));
+        let colors = input.colors.map(|colors| match colors {
+            Colors::CloudOrder(c) => Cow::Owned(index.to_slot_order(c)),
+            Colors::SlotOrder(c) => Cow::Borrowed(c),
+        });
         let mut state = Self {
             open,
             normals,
@@ -205,7 +232,12 @@ impl<'a> State<'a> {
         state.seed_class_sums(params);
         state.open_per_cell = (0..index.cell_count())
             .into_par_iter()
-            .map(|id| index.cell_slots(id).filter(|&s| state.open[s]).count() as u32)
+            .map(|id| {
+                index
+                    .cell_slots(id)
+                    .filter(|&s| state.open.contains(s))
+                    .count() as u32
+            })
             .collect();
         let levels = &state.levels;
         state.open_per_run = (0..levels.run_count())
@@ -425,7 +457,7 @@ impl<'a> State<'a> {
             if near.is_empty() {
                 continue;
             }
-            for slot in index.cell_slots(id).filter(|&s| self.open[s]) {
+            for slot in index.cell_slots(id).filter(|&s| self.open.contains(s)) {
                 // Geometry first: most candidates (57 % on the benchmark) have no member
                 // in reach that accepts them, and then need no colour at all.
                 let (q, nq) = (positions[slot], self.normals[slot].unpack());
@@ -503,7 +535,7 @@ impl<'a> State<'a> {
         } in added
         {
             let (s, cell) = (slot as usize, cell as usize);
-            self.open[s] = false;
+            self.open.remove(s);
             self.open_per_cell[cell] -= 1;
             let run = self.levels.run_of(cell);
             self.open_per_run[run] -= 1;

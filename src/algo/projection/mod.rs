@@ -180,6 +180,9 @@ pub struct MappingResult {
     pub observations: Vec<Observation>,
     /// Depth-grid cell used, pixels.
     pub grid_cell_px: u32,
+    /// The depth grids held at once (one per splatting worker), bytes: an image buffer,
+    /// reported for memory accounting.
+    pub depth_grid_bytes: usize,
 }
 
 impl MappingResult {
@@ -388,6 +391,10 @@ pub fn map_points(
     let mut result = MappingResult {
         visible: vec![0; count.div_ceil(64)],
         grid_cell_px: cell_px,
+        depth_grid_bytes: grid_bytes * plan.strips.len(),
+        // Sized once: growing by doubling would copy the observations at the mapping's
+        // peak.
+        observations: Vec::with_capacity(parts.iter().map(|(_, o)| o.len()).sum()),
         ..MappingResult::default()
     };
     for (visible, observations) in parts {

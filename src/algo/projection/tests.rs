@@ -338,7 +338,11 @@ fn mapping_does_not_depend_on_the_thread_count() {
     let hidden = cloud.len() - single.visible_count;
     assert!(single.visible_count > 10_000 && hidden > 10_000, "{hidden}");
     for threads in [2, 3] {
-        let got = run(threads);
+        // The depth grids held at once (one per worker) are memory, not a result.
+        let got = MappingResult {
+            depth_grid_bytes: single.depth_grid_bytes,
+            ..run(threads)
+        };
         assert!(
             got == single,
             "{threads} threads: {} visible, {} with one",

@@ -27,6 +27,8 @@ mod morton;
 mod permute;
 mod query;
 
+use std::borrow::Cow;
+
 use rayon::prelude::*;
 
 use cell_table::CellTable;
@@ -64,50 +66,68 @@ pub struct SpatialIndex {
     original: Vec<u32>,
     cell_keys: Vec<u64>,
     cell_start: Vec<u32>,
-    table: CellTable,
+    /// `None` once [`Self::release_neighbour_queries`] has freed it.
+    table: Option<CellTable>,
 }
 
 impl SpatialIndex {
     /// Indexes `positions` (a cloud's local coordinates).
     pub fn build(positions: &[[f32; 3]], params: &IndexParams) -> Self {
-        let positions = &positions[..positions.len().min(u32::MAX as usize)];
+        Self::build_from(Cow::Borrowed(positions), params)
+    }
+
+    /// [`Self::build`] that consumes the positions: they are freed as soon as their
+    /// slot-ordered copy exists, before the cell table is made, which lowers the build's
+    /// peak by the table (24 MiB for 8 M points).
+    pub fn build_owning(positions: Vec<[f32; 3]>, params: &IndexParams) -> Self {
+        Self::build_from(Cow::Owned(positions), params)
+    }
+
+    fn build_from(positions: Cow<'_, [[f32; 3]]>, params: &IndexParams) -> Self {
+        let indexed = &positions[..positions.len().min(u32::MAX as usize)];
         // Without a finite position, every point lands in the one cell at the origin.
-        let (min, max) = finite_bounds(positions).unwrap_or(([0.0; 3], [0.0; 3]));
+        let (min, max) = finite_bounds(indexed).unwrap_or(([0.0; 3], [0.0; 3]));
         let extent = (0..3).map(|a| max[a] - min[a]).fold(0.0f32, f32::max);
-        let cell_size = choose_cell_size(positions, min, extent, params)
+        let cell_size = choose_cell_size(indexed, min, extent, params)
             .max(extent / morton::MAX_COORD as f32)
             .max(f32::MIN_POSITIVE);
         let dims = ((extent / cell_size).floor() as u32).saturating_add(1);
         let top_level = 32 - (dims - 1).leading_zeros();
         let key_of = |p: &[f32; 3]| morton::encode(cell_coords(p, min, cell_size));
-        let (original, cell_keys, cell_start) = sort_by_cell(positions, top_level, key_of);
-        let sorted_positions: Vec<[f32; 3]> = original
-            .par_iter()
-            .map(|&i| positions[i as usize])
-            .collect();
+        let (original, cell_keys, cell_start) = sort_by_cell(indexed, top_level, key_of);
+        let sorted_positions: Vec<[f32; 3]> =
+            original.par_iter().map(|&i| indexed[i as usize]).collect();
+        drop(positions);
         Self {
             cell_size,
             min,
             top_level,
             positions: sorted_positions,
             original,
-            table: CellTable::new(&cell_keys),
+            table: Some(CellTable::new(&cell_keys)),
             cell_keys,
             cell_start,
         }
     }
 
+    /// Frees the fine cells' hash table (24 MiB for 8 M points) once no more k-NN or
+    /// radius queries will be made: mapping and region growing walk cells and runs
+    /// without it. A k-NN or radius query afterwards panics.
+    pub fn release_neighbour_queries(&mut self) {
+        self.table = None;
+    }
+
     /// Ends the index: its positions put back into cloud order in place (no second copy,
-    /// but one sequential walk), and the cloud index of each slot for putting other
-    /// slot-ordered columns back ([`cloud_order`]). The cells are freed first.
-    pub fn into_cloud_positions(self) -> (Vec<[f32; 3]>, Vec<u32>) {
+    /// but one sequential walk). The cells are freed first; other slot-ordered columns go
+    /// back before, through [`Self::to_cloud_order`].
+    pub fn into_cloud_positions(self) -> Vec<[f32; 3]> {
         let Self {
             mut positions,
             original,
             ..
         } = self;
         permute::to_cloud_order_in_place(&mut positions, &original);
-        (positions, original)
+        positions
     }
 
     /// Number of indexed points.
@@ -197,18 +217,9 @@ impl SpatialIndex {
 /// No cloud index → slot map is kept (4 B/point for as long as the index lives): the
 /// values are scattered through `original`, one range of cloud indices per task
 /// ([`super::scatter`]).
-pub fn cloud_order<T: Copy + Send + Sync>(original: &[u32], values: &[T]) -> Vec<T> {
-    cloud_order_with(original, values, |&v| v)
-}
-
-/// [`cloud_order`], storing each value as `f` makes it (e.g. unpacked).
-pub fn cloud_order_with<T: Sync, U: Copy + Send + Sync>(
-    original: &[u32],
-    values: &[T],
-    f: impl Fn(&T) -> U + Sync,
-) -> Vec<U> {
+fn cloud_order<T: Copy + Send + Sync>(original: &[u32], values: &[T]) -> Vec<T> {
     assert_eq!(values.len(), original.len(), "one value per slot");
-    let Some(first) = values.first().map(&f) else {
+    let Some(&first) = values.first() else {
         return Vec::new();
     };
     let mut out = vec![first; values.len()];
@@ -217,7 +228,7 @@ pub fn cloud_order_with<T: Sync, U: Copy + Send + Sync>(
         .enumerate()
         .for_each(|(task, range)| {
             for (k, j) in super::scatter::in_part(original, task * part, range.len()) {
-                range[j] = f(&values[k]);
+                range[j] = values[k];
             }
         });
     out

@@ -83,7 +83,11 @@ impl SpatialIndex {
     pub(crate) fn cell_ids(&self, level: u32, cell: [u32; 3]) -> Range<usize> {
         let key = morton::encode(cell);
         if level == 0 {
-            return match self.table.get(key) {
+            let table = self
+                .table
+                .as_ref()
+                .expect("a neighbour query after SpatialIndex::release_neighbour_queries");
+            return match table.get(key) {
                 Some(id) => id as usize..id as usize + 1,
                 None => 0..0,
             };

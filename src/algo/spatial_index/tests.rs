@@ -187,9 +187,36 @@ fn degenerate_inputs_do_not_panic() {
     assert_eq!((index.len(), index.cell_count()), (5, 1));
     index.knn([0.0; 3], 2, &mut out);
     assert!(out.is_empty());
-    let (back, original) = index.into_cloud_positions();
-    assert_eq!((back.len(), original.len()), (5, 5));
+    let back = index.into_cloud_positions();
+    assert_eq!(back.len(), 5);
     assert!(back.iter().flatten().all(|c| c.is_nan()));
+}
+
+/// The owning build indexes exactly as the borrowing one, and its positions come back in
+/// cloud order.
+#[test]
+fn owning_build_and_the_walk_back_to_cloud_order() {
+    let points = mixed_cloud(&mut Rng::new(8));
+    let borrowed = SpatialIndex::build(&points, &IndexParams::default());
+    let owned = SpatialIndex::build_owning(points.clone(), &IndexParams::default());
+    assert_eq!(owned.original(), borrowed.original());
+    assert_eq!(owned.sorted_positions(), borrowed.sorted_positions());
+    assert_ne!(
+        owned.sorted_positions(),
+        &points[..],
+        "the slots reorder the points"
+    );
+    assert_eq!(owned.into_cloud_positions(), points);
+}
+
+/// Once the cell table is released, a neighbour query fails loudly instead of finding
+/// nothing.
+#[test]
+#[should_panic(expected = "release_neighbour_queries")]
+fn no_neighbour_query_after_the_table_is_released() {
+    let mut index = SpatialIndex::build(&mixed_cloud(&mut Rng::new(9)), &IndexParams::default());
+    index.release_neighbour_queries();
+    index.knn([0.0; 3], 4, &mut Vec::new());
 }
 
 /// Sorting packed `u64`s (key and point index in one word) orders the points exactly as
