@@ -144,15 +144,9 @@ pub fn fuse_views(point_count: usize, views: &[ViewInput], params: &FusionParams
 
 /// How many of the views see `point`.
 fn views_seeing(views: &[ViewInput], point: u32) -> u16 {
-    let (word, bit) = (point as usize / 64, point % 64);
     let seen = views
         .iter()
-        .filter(|v| {
-            v.mapping
-                .visible
-                .get(word)
-                .is_some_and(|w| w >> bit & 1 == 1)
-        })
+        .filter(|v| v.mapping.is_visible(point as usize))
         .count();
     seen.min(usize::from(u16::MAX)) as u16
 }
@@ -188,6 +182,7 @@ pub fn apply_fusion(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::algo::bitset::BitSet;
     use crate::algo::projection::Observation;
 
     /// The label of `point`; panics when no vote labelled it.
@@ -213,9 +208,9 @@ mod tests {
         visible: &[u32],
         observations: &[(u32, u16, f32, f32)],
     ) -> MappingResult {
-        let mut bits = vec![0u64; point_count.div_ceil(64)];
+        let mut bits = BitSet::new(point_count);
         for &i in visible {
-            bits[i as usize / 64] |= 1 << (i % 64);
+            bits.insert(i as usize);
         }
         MappingResult {
             visible: bits,

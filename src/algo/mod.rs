@@ -8,6 +8,7 @@
 //! Every algorithm is a free function taking a `…Params` struct and returning a
 //! `…Result` struct; work is parallel (rayon) and results do not depend on thread count.
 
+pub mod bitset;
 pub mod color;
 pub mod damage;
 mod freed_memory;

@@ -19,6 +19,7 @@ use rayon::prelude::*;
 
 use super::members::{Criteria, Member, Members};
 use super::{ClassCount, Colors, GrowingInput, GrowingParams, NormalReference, Normals};
+use crate::algo::bitset::BitSet;
 use crate::algo::color::{Lab, delta_e76_squared, srgb_to_lab};
 use crate::algo::packed_normal::PackedNormal;
 use crate::algo::spatial_index::{LevelCells, SpatialIndex};
@@ -83,7 +84,9 @@ impl ClassState {
 
 /// Growth state in slot order.
 pub(super) struct State<'a> {
-    open: OpenSlots,
+    /// The slots growth may still label (a bit each: a `bool` per point would be 7 MiB
+    /// more at growth's peak on the 8 M-point benchmark).
+    open: BitSet,
     normals: Cow<'a, [PackedNormal]>,
     /// Colours in slot order (3 B/point; CIELAB is computed where a candidate is judged,
     /// instead of being kept for every point at 12 B).
@@ -108,32 +111,6 @@ pub(super) struct State<'a> {
     block_start: Vec<u32>,
     /// The frontier group of each run during a wave ([`NO_GROUP`] otherwise).
     group_of_run: Vec<u32>,
-}
-
-/// The slots growth may still label, one bit each (a `bool` per point would be 7 MiB more
-/// at growth's peak on the 8 M-point benchmark).
-struct OpenSlots(Vec<u64>);
-
-impl OpenSlots {
-    /// The slots `0..len` for which `open` holds.
-    fn new(len: usize, open: impl Fn(usize) -> bool + Sync) -> Self {
-        let words = (0..len.div_ceil(64))
-            .into_par_iter()
-            .map(|w| {
-                let slots = w * 64..(w * 64 + 64).min(len);
-                slots.fold(0u64, |bits, s| bits | u64::from(open(s)) << (s % 64))
-            })
-            .collect();
-        Self(words)
-    }
-
-    fn contains(&self, slot: usize) -> bool {
-        self.0[slot / 64] >> (slot % 64) & 1 != 0
-    }
-
-    fn remove(&mut self, slot: usize) {
-        self.0[slot / 64] &= !(1 << (slot % 64));
-    }
 }
 
 /// The frontier members of one run in a wave.
@@ -190,7 +167,7 @@ impl<'a> State<'a> {
         let (open, classes, class_index, frontier, frontier_class) = {
             let class = index.to_slot_order(class_in_cloud_order);
             let eligible = input.eligible.map(|e| index.to_slot_order(e));
-            let open = OpenSlots::new(class.len(), |s| {
+            let open = BitSet::from_fn(class.len(), |s| {
                 class[s] == 0 && eligible.as_ref().is_none_or(|e| e[s])
             });
             let (classes, class_index) = growing_classes(&class, params);

@@ -45,6 +45,7 @@ mod splat_plan;
 
 use rayon::prelude::*;
 
+use crate::algo::bitset::BitSet;
 use crate::algo::packed_normal::NormalColumn;
 use crate::algo::spatial_index::finite_box;
 use crate::model::{Camera, PointCloud};
@@ -172,8 +173,8 @@ pub struct Observation {
 /// What one image sees and labels.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct MappingResult {
-    /// Bit `i % 64` of word `i / 64` is set when point `i` is visible in the image.
-    pub visible: Vec<u64>,
+    /// The points visible in the image.
+    pub visible: BitSet,
     /// Number of visible points.
     pub visible_count: usize,
     /// Visible points on a labelled mask pixel, in row order.
@@ -188,9 +189,7 @@ pub struct MappingResult {
 impl MappingResult {
     /// Whether point `i` is visible.
     pub fn is_visible(&self, i: usize) -> bool {
-        self.visible
-            .get(i / 64)
-            .is_some_and(|w| w >> (i % 64) & 1 == 1)
+        self.visible.contains(i)
     }
 }
 
@@ -389,7 +388,7 @@ pub fn map_points(
         })
         .collect();
     let mut result = MappingResult {
-        visible: vec![0; count.div_ceil(64)],
+        visible: BitSet::new(count),
         grid_cell_px: cell_px,
         depth_grid_bytes: grid_bytes * plan.strips.len(),
         // Sized once: growing by doubling would copy the observations at the mapping's
@@ -399,11 +398,11 @@ pub fn map_points(
     };
     for (visible, observations) in parts {
         for i in visible {
-            result.visible[i as usize / 64] |= 1 << (i % 64);
+            result.visible.insert(i as usize);
         }
         result.observations.extend(observations);
     }
-    result.visible_count = result.visible.iter().map(|w| w.count_ones() as usize).sum();
+    result.visible_count = result.visible.count();
     Ok(result)
 }
 

@@ -6,26 +6,23 @@
 //! permutation's cycles, moving each value once, and marks finished slots in a bitset
 //! (1 bit per point). It is sequential: each step's index depends on the previous one.
 
+use crate::algo::bitset::BitSet;
+
 /// Slot order → cloud order: afterwards `values[original[slot]]` is what `values[slot]`
 /// was.
 pub(super) fn to_cloud_order_in_place<T>(values: &mut [T], original: &[u32]) {
     assert_eq!(values.len(), original.len(), "one value per slot");
-    let mut done = vec![0u64; values.len().div_ceil(64)];
-    let mut mark = |i: usize| {
-        let (word, bit) = (i / 64, 1u64 << (i % 64));
-        let was = done[word] & bit != 0;
-        done[word] |= bit;
-        was
-    };
+    let mut done = BitSet::new(values.len());
     for start in 0..values.len() {
-        if mark(start) {
+        if done.contains(start) {
             continue;
         }
+        done.insert(start);
         // The value at `start` belongs at original[start]; the one found there moves on.
         let mut target = original[start] as usize;
         while target != start {
             values.swap(start, target);
-            mark(target);
+            done.insert(target);
             target = original[target] as usize;
         }
     }

@@ -1,0 +1,78 @@
+//! One bit per point: the per-point yes/no sets of propagation (seen by an image, still
+//! open to growth, already moved home) at an eighth of a `bool` column.
+
+use rayon::prelude::*;
+
+/// A set of indices `0..len`, one bit each (bit `i % 64` of word `i / 64`).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct BitSet {
+    words: Vec<u64>,
+}
+
+impl BitSet {
+    /// The empty set over `0..len`.
+    pub fn new(len: usize) -> Self {
+        Self {
+            words: vec![0; len.div_ceil(64)],
+        }
+    }
+
+    /// The indices `0..len` for which `member` holds, found in parallel.
+    pub fn from_fn(len: usize, member: impl Fn(usize) -> bool + Sync) -> Self {
+        let words = (0..len.div_ceil(64))
+            .into_par_iter()
+            .map(|w| {
+                (w * 64..(w * 64 + 64).min(len))
+                    .fold(0u64, |bits, i| bits | u64::from(member(i)) << (i % 64))
+            })
+            .collect();
+        Self { words }
+    }
+
+    /// Whether `i` is in the set (never for an index beyond it).
+    pub fn contains(&self, i: usize) -> bool {
+        self.words
+            .get(i / 64)
+            .is_some_and(|w| w >> (i % 64) & 1 == 1)
+    }
+
+    /// Adds `i` (within the set's range).
+    pub fn insert(&mut self, i: usize) {
+        self.words[i / 64] |= 1 << (i % 64);
+    }
+
+    /// Removes `i` (within the set's range).
+    pub fn remove(&mut self, i: usize) {
+        self.words[i / 64] &= !(1 << (i % 64));
+    }
+
+    /// Number of indices in the set.
+    pub fn count(&self) -> usize {
+        self.words.iter().map(|w| w.count_ones() as usize).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Agrees with a `bool` column across word boundaries, built either way.
+    #[test]
+    fn agrees_with_a_bool_column() {
+        let len = 200;
+        let want: Vec<bool> = (0..len).map(|i| i % 3 == 0 || i == 127).collect();
+        let built = BitSet::from_fn(len, |i| want[i]);
+        let mut inserted = BitSet::new(len);
+        for i in (0..len).filter(|&i| want[i]) {
+            inserted.insert(i);
+        }
+        assert_eq!(built, inserted);
+        assert!((0..len).all(|i| built.contains(i) == want[i]));
+        assert_eq!(built.count(), want.iter().filter(|&&b| b).count());
+        assert!(!built.contains(len + 64), "beyond the set");
+        inserted.remove(127);
+        inserted.remove(3);
+        assert!(!inserted.contains(127) && !inserted.contains(3) && inserted.contains(6));
+        assert_eq!(inserted.count(), built.count() - 2);
+    }
+}
