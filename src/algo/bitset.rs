@@ -1,6 +1,8 @@
 //! One bit per point: the per-point yes/no sets of propagation (seen by an image, still
 //! open to growth, already moved home) at an eighth of a `bool` column.
 
+use std::ops::Range;
+
 use rayon::prelude::*;
 
 /// A set of indices `0..len`, one bit each (bit `i % 64` of word `i / 64`).
@@ -46,6 +48,27 @@ impl BitSet {
         self.words[i / 64] &= !(1 << (i % 64));
     }
 
+    /// Number of indices of `range` in the set, counted a word at a time.
+    pub fn count_in(&self, range: Range<usize>) -> usize {
+        let end = range.end.min(self.words.len() * 64);
+        let start = range.start.min(end);
+        if start == end {
+            return 0;
+        }
+        let (first, last) = (start / 64, (end - 1) / 64);
+        let low = u64::MAX << (start % 64);
+        let high = u64::MAX >> (63 - (end - 1) % 64);
+        if first == last {
+            return (self.words[first] & low & high).count_ones() as usize;
+        }
+        let inner: u32 = self.words[first + 1..last]
+            .iter()
+            .map(|w| w.count_ones())
+            .sum();
+        ((self.words[first] & low).count_ones() + inner + (self.words[last] & high).count_ones())
+            as usize
+    }
+
     /// Number of indices in the set.
     pub fn count(&self) -> usize {
         self.words.iter().map(|w| w.count_ones() as usize).sum()
@@ -74,5 +97,28 @@ mod tests {
         inserted.remove(3);
         assert!(!inserted.contains(127) && !inserted.contains(3) && inserted.contains(6));
         assert_eq!(inserted.count(), built.count() - 2);
+    }
+
+    /// Counts like a scan of the range, for ranges within one word, across several and
+    /// reaching past the end.
+    #[test]
+    fn counts_a_range_like_a_scan() {
+        let len = 300;
+        let set = BitSet::from_fn(len, |i| i % 7 < 3 || (130..190).contains(&i));
+        for (start, end) in [
+            (0, 0),
+            (5, 6),
+            (0, 64),
+            (3, 61),
+            (60, 70),
+            (63, 129),
+            (1, 300),
+            (100, 400),
+            (299, 300),
+            (320, 330),
+        ] {
+            let scanned = (start..end).filter(|&i| set.contains(i)).count();
+            assert_eq!(set.count_in(start..end), scanned, "{start}..{end}");
+        }
     }
 }

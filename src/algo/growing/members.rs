@@ -34,8 +34,8 @@ impl Criteria {
     }
 }
 
-/// One frontier member: its class (index into the growing classes), position and
-/// reference normal.
+/// One frontier member: its class (index into the growing classes), position and normal
+/// (its own in the frontier; the reference normal once gathered for a run).
 #[derive(Clone, Copy)]
 pub(super) struct Member {
     pub class: u16,

@@ -236,9 +236,9 @@ pub fn grow_regions(
         class_counts: state.class_counts(),
         ..GrowingResult::default()
     };
-    let mut added_points = Vec::new();
+    let (mut added, mut added_points) = (Vec::new(), Vec::new());
     while result.waves < params.max_waves {
-        let added = state.expand(index, params);
+        state.expand(index, params, &mut added);
         if added.is_empty() {
             break;
         }

@@ -14,6 +14,7 @@
 
 use std::borrow::Cow;
 use std::ops::Range;
+use std::sync::atomic::{AtomicU32, Ordering};
 
 use rayon::prelude::*;
 
@@ -95,11 +96,11 @@ pub(super) struct State<'a> {
     open_per_run: Vec<u32>,
     classes: Vec<ClassState>,
     class_index: Vec<u16>,
-    /// The slots of the members that grow the next wave, ascending.
-    frontier: Vec<u32>,
-    /// The class (index into `classes`) of each frontier member: the only class lookups
-    /// growth makes, so no class column is kept per point.
-    frontier_class: Vec<u16>,
+    /// The members that grow the next wave, ascending slot, each with its class (index
+    /// into `classes`: the only class lookups growth makes, so no class column is kept per
+    /// point), position and own normal, copied once so that the runs around it read them
+    /// in a row.
+    frontier: Vec<Member>,
     /// The frontier by run, ascending, with each run's members and their box.
     groups: Vec<Group>,
     levels: LevelCells,
@@ -111,6 +112,12 @@ pub(super) struct State<'a> {
     block_start: Vec<u32>,
     /// The frontier group of each run during a wave ([`NO_GROUP`] otherwise).
     group_of_run: Vec<u32>,
+    /// The last wave that judged each run's open points, so that each run is listed once
+    /// per wave by whichever frontier group reaches it first (instead of once per group,
+    /// then sorted and deduplicated).
+    judged_in: Vec<AtomicU32>,
+    /// Waves expanded so far.
+    wave: u32,
 }
 
 /// The frontier members of one run in a wave.
@@ -164,7 +171,7 @@ impl<'a> State<'a> {
     ) -> Self {
         // The classes in slot order are needed only to find the open points and the
         // seeds: they are dropped before the per-point columns growth keeps are made.
-        let (open, classes, class_index, frontier, frontier_class) = {
+        let (open, classes, class_index, seeds, seed_class) = {
             let class = index.to_slot_order(class_in_cloud_order);
             let eligible = input.eligible.map(|e| index.to_slot_order(e));
             let open = BitSet::from_fn(class.len(), |s| {
@@ -172,12 +179,12 @@ impl<'a> State<'a> {
             });
             let (classes, class_index) = growing_classes(&class, params);
             let class_of = |slot: u32| class_index[usize::from(class[slot as usize])];
-            let frontier: Vec<u32> = (0..class.len() as u32)
+            let seeds: Vec<u32> = (0..class.len() as u32)
                 .into_par_iter()
                 .filter(|&slot| class_of(slot) != NOT_GROWING)
                 .collect();
-            let frontier_class: Vec<u16> = frontier.par_iter().map(|&s| class_of(s)).collect();
-            (open, classes, class_index, frontier, frontier_class)
+            let seed_class: Vec<u16> = seeds.par_iter().map(|&s| class_of(s)).collect();
+            (open, classes, class_index, seeds, seed_class)
         };
         let normals = match input.normals {
             Normals::CloudOrder(n) => {
@@ -195,52 +202,59 @@ impl<'a> State<'a> {
             colors,
             open_per_cell: Vec::new(),
             group_of_run: Vec::new(),
+            judged_in: Vec::new(),
+            wave: 0,
             open_per_run: Vec::new(),
             classes,
             class_index,
-            frontier,
-            frontier_class,
+            frontier: Vec::new(),
             groups: Vec::new(),
             levels: run_level(index, params.radius_m()),
             run_box: Vec::new(),
             block: Vec::new(),
             block_start: Vec::new(),
         };
-        state.seed_class_sums(params);
+        state.seed_class_sums(&seeds, &seed_class, params);
         state.open_per_cell = (0..index.cell_count())
             .into_par_iter()
-            .map(|id| {
-                index
-                    .cell_slots(id)
-                    .filter(|&s| state.open.contains(s))
-                    .count() as u32
-            })
+            .map(|id| state.open.count_in(index.cell_slots(id)) as u32)
             .collect();
         let levels = &state.levels;
         state.open_per_run = (0..levels.run_count())
             .into_par_iter()
             .map(|run| levels.cells(run).map(|id| state.open_per_cell[id]).sum())
             .collect();
-        state.groups = seed_groups(index, levels, &state.frontier);
+        state.groups = seed_groups(index, levels, &seeds);
+        let normals = &state.normals;
+        state.frontier = seeds
+            .par_iter()
+            .zip(&seed_class)
+            .map(|(&slot, &class)| Member {
+                class,
+                position: index.sorted_positions()[slot as usize],
+                normal: normals[slot as usize].unpack(),
+            })
+            .collect();
         state.run_box = (0..levels.run_count())
             .into_par_iter()
             .map(|run| index.level_box(levels.cells(run).start, levels.level()))
             .collect();
         (state.block, state.block_start) = block_runs(index, levels);
         state.group_of_run = vec![NO_GROUP; levels.run_count()];
+        state.judged_in = (0..levels.run_count()).map(|_| AtomicU32::new(0)).collect();
         state
     }
 
     /// The classes' starting colours, normals and colour thresholds, from the seeds (the
-    /// first frontier). Sums are taken over fixed chunks and added up in chunk order, so
-    /// they do not depend on the thread count.
-    fn seed_class_sums(&mut self, params: &GrowingParams) {
+    /// first frontier: `seeds` ascending, of classes `seed_class`). Sums are taken over
+    /// fixed chunks and added up in chunk order, so they do not depend on the thread count.
+    fn seed_class_sums(&mut self, seeds: &[u32], seed_class: &[u16], params: &GrowingParams) {
         let colors = self.colors.as_deref();
         let lab_at = |slot: u32| lab_in(colors, slot as usize);
         let seeds = || {
-            self.frontier
+            seeds
                 .par_chunks(SEED_CHUNK)
-                .zip(self.frontier_class.par_chunks(SEED_CHUNK))
+                .zip(seed_class.par_chunks(SEED_CHUNK))
         };
         let parts: Vec<Vec<ClassState>> = seeds()
             .map(|(slots, classes)| {
@@ -295,34 +309,44 @@ impl<'a> State<'a> {
             .collect()
     }
 
-    /// Runs one wave from the frontier: the points it adds ([`Joined`]), ascending slot.
-    pub(super) fn expand(&mut self, index: &SpatialIndex, params: &GrowingParams) -> Vec<Joined> {
+    /// Runs one wave from the frontier: the points it adds ([`Joined`]), ascending slot,
+    /// replace the contents of `added` (whose allocation the waves share).
+    pub(super) fn expand(
+        &mut self,
+        index: &SpatialIndex,
+        params: &GrowingParams,
+        added: &mut Vec<Joined>,
+    ) {
+        added.clear();
         let radius = params.radius_m();
         if self.frontier.is_empty() || radius.is_nan() || radius <= 0.0 {
-            return Vec::new();
+            return;
         }
         let groups = std::mem::take(&mut self.groups);
         for (g, group) in groups.iter().enumerate() {
             self.group_of_run[group.run] = g as u32;
         }
 
+        self.wave += 1;
         let this = &*self;
         let radius2 = radius * radius;
+        let wave = this.wave;
         let mut targets: Vec<u32> = groups
             .par_iter()
             .flat_map_iter(|group| {
                 this.block_runs(group.run)
                     .filter(move |&r| {
-                        this.open_per_run[r] > 0 && {
-                            let (lo, hi) = this.run_box[r];
-                            box_box_gap2(group.lo, group.hi, lo, hi) <= radius2
-                        }
+                        this.open_per_run[r] > 0
+                            && {
+                                let (lo, hi) = this.run_box[r];
+                                box_box_gap2(group.lo, group.hi, lo, hi) <= radius2
+                            }
+                            && this.judged_in[r].swap(wave, Ordering::Relaxed) != wave
                     })
                     .map(|r| r as u32)
             })
             .collect();
         targets.par_sort_unstable();
-        targets.dedup();
         let criteria = Criteria::new(params);
         let parts: Vec<Vec<Joined>> = targets
             .par_iter()
@@ -334,7 +358,7 @@ impl<'a> State<'a> {
         for group in &groups {
             self.group_of_run[group.run] = NO_GROUP;
         }
-        parts.concat()
+        parts.iter().for_each(|part| added.extend_from_slice(part));
     }
 
     /// The occupied runs of the 3×3×3 block around run `run`.
@@ -380,26 +404,16 @@ impl<'a> State<'a> {
             if box_box_gap2(group.lo, group.hi, lo, hi) > criteria.radius2 {
                 continue;
             }
-            let members = group.members.clone();
-            for (&m, &class) in self.frontier[members.clone()]
-                .iter()
-                .zip(&self.frontier_class[members])
-            {
-                let m = m as usize;
-                let position = positions[m];
-                if box_gap2(position, lo, hi) > criteria.radius2 {
+            for m in &self.frontier[group.members.clone()] {
+                if box_gap2(m.position, lo, hi) > criteria.radius2 {
                     continue;
                 }
                 let normal = match criteria.reference {
-                    NormalReference::Local => self.normals[m].unpack(),
-                    NormalReference::Global => self.classes[usize::from(class)].mean_normal,
+                    NormalReference::Local => m.normal,
+                    NormalReference::Global => self.classes[usize::from(m.class)].mean_normal,
                 };
                 if normal != [0.0; 3] {
-                    scratch.block.push(Member {
-                        class,
-                        position,
-                        normal,
-                    });
+                    scratch.block.push(Member { normal, ..*m });
                 }
             }
         }
@@ -500,7 +514,6 @@ impl<'a> State<'a> {
     /// Makes a wave's points members and the next frontier.
     pub(super) fn commit(&mut self, added: &[Joined]) {
         self.frontier.clear();
-        self.frontier_class.clear();
         self.groups.clear();
         for &Joined {
             slot,
@@ -523,9 +536,13 @@ impl<'a> State<'a> {
             }
             let ci = usize::from(self.class_index[usize::from(class)]);
             let lab = self.colors.is_some().then_some(lab);
-            self.classes[ci].add(lab, self.normals[s].unpack());
-            self.frontier.push(slot);
-            self.frontier_class.push(ci as u16);
+            let normal = self.normals[s].unpack();
+            self.classes[ci].add(lab, normal);
+            self.frontier.push(Member {
+                class: ci as u16,
+                position,
+                normal,
+            });
         }
         self.classes.iter_mut().for_each(ClassState::update_means);
     }
