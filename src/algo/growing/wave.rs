@@ -31,6 +31,11 @@ const NOT_GROWING: u16 = u16::MAX;
 /// Seeds per task when the classes' starting sums are taken.
 const SEED_CHUNK: usize = 1 << 16;
 
+/// Runs a task judges in a row, adding to one list: one list per run would cost about a
+/// million small allocations per growth on the benchmark (16 beat 1 and 64 there, while a
+/// wave of it still splits into about 80 tasks).
+const RUNS_PER_TASK: usize = 16;
+
 /// Marks a run without frontier members in the current wave.
 const NO_GROUP: u32 = u32::MAX;
 
@@ -349,9 +354,20 @@ impl<'a> State<'a> {
         targets.par_sort_unstable();
         let criteria = Criteria::new(params);
         let parts: Vec<Vec<Joined>> = targets
-            .par_iter()
-            .map_init(Scratch::default, |scratch, &run| {
-                this.claim_run(index, &groups, run as usize, &criteria, scratch)
+            .par_chunks(RUNS_PER_TASK)
+            .map_init(Scratch::default, |scratch, runs| {
+                let mut joined = Vec::new();
+                for &run in runs {
+                    this.claim_run(
+                        index,
+                        &groups,
+                        run as usize,
+                        &criteria,
+                        scratch,
+                        &mut joined,
+                    );
+                }
+                joined
             })
             .collect();
 
@@ -367,8 +383,8 @@ impl<'a> State<'a> {
         self.block[range].iter().map(|&r| r as usize)
     }
 
-    /// Judges the open points of run `run` against the frontier members in reach: the
-    /// points that join ([`Joined`]), ascending slot.
+    /// Judges the open points of run `run` against the frontier members in reach; the
+    /// points that join ([`Joined`]) are added to `joined`, ascending slot.
     fn claim_run(
         &self,
         index: &SpatialIndex,
@@ -376,7 +392,8 @@ impl<'a> State<'a> {
         run: usize,
         criteria: &Criteria,
         scratch: &mut Scratch,
-    ) -> Vec<Joined> {
+        joined: &mut Vec<Joined>,
+    ) {
         let positions = index.sorted_positions();
         // The run's cells with open points, and their boxes (found once: each is a
         // Morton decode).
@@ -418,7 +435,7 @@ impl<'a> State<'a> {
             }
         }
         if scratch.block.is_empty() {
-            return Vec::new();
+            return;
         }
         scratch.block.sort_unstable_by_key(|m| m.class);
         // The members' box: a cell farther than `r` from it has no member in reach,
@@ -431,7 +448,6 @@ impl<'a> State<'a> {
             }
         }
 
-        let mut joined = Vec::new();
         let Scratch {
             block,
             near,
@@ -494,7 +510,6 @@ impl<'a> State<'a> {
                 }
             }
         }
-        joined
     }
 
     /// The colour of `slot` (zero without colours, where every ΔE is 0).
