@@ -3,14 +3,14 @@
 //!
 //! Coarse cells are those of the first level at least `r` wide, so every member that can
 //! reach a candidate lies in the 3×3×3 block of runs around the candidate's run. Each
-//! task owns one such run: it collects the frontier members of the block within `r` of
-//! the run's open cells, then, fine cell by fine cell, the members within `r` of that
-//! cell. A candidate first finds the classes one of whose members accepts it
-//! geometrically (each class's search stops at its first accepting member); only if there
-//! is one is its colour converted to CIELAB, and it joins the class of closest colour
-//! within that class's threshold. No two tasks ever judge the same candidate (no shared
-//! claims, no atomics). Runs are processed and their results concatenated in Morton
-//! order, which is ascending slot order.
+//! run is judged by one task (a task takes `RUNS_PER_TASK` in a row), which collects the
+//! frontier members of the block within `r` of the run's open cells, then, fine cell by
+//! fine cell, the members within `r` of that cell. A candidate first finds the classes
+//! one of whose members accepts it geometrically (each class's search stops at its first
+//! accepting member); only if there is one is its colour converted to CIELAB, and it joins
+//! the class of closest colour within that class's threshold. No two tasks ever judge the same candidate (no shared
+//! claims; the only atomics mark the runs a wave has listed). Runs are processed and their
+//! results concatenated in Morton order, which is ascending slot order.
 
 use std::borrow::Cow;
 use std::ops::Range;
@@ -117,7 +117,7 @@ pub(super) struct State<'a> {
     block_start: Vec<u32>,
     /// The frontier group of each run during a wave ([`NO_GROUP`] otherwise).
     group_of_run: Vec<u32>,
-    /// The last wave that judged each run's open points, so that each run is listed once
+    /// The last wave that listed each run for judging, so that each run is listed once
     /// per wave by whichever frontier group reaches it first (instead of once per group,
     /// then sorted and deduplicated).
     judged_in: Vec<AtomicU32>,
@@ -314,8 +314,8 @@ impl<'a> State<'a> {
             .collect()
     }
 
-    /// Runs one wave from the frontier: the points it adds ([`Joined`]), ascending slot,
-    /// replace the contents of `added` (whose allocation the waves share).
+    /// Runs one wave from the frontier; `added` becomes the points it adds ([`Joined`]),
+    /// ascending slot (the waves share its allocation).
     pub(super) fn expand(
         &mut self,
         index: &SpatialIndex,
