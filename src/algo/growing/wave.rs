@@ -8,9 +8,10 @@
 //! fine cell, the members within `r` of that cell. A candidate first finds the classes
 //! one of whose members accepts it geometrically (each class's search stops at its first
 //! accepting member); only if there is one is its colour converted to CIELAB, and it joins
-//! the class of closest colour within that class's threshold. No two tasks ever judge the same candidate (no shared
-//! claims; the only atomics mark the runs a wave has listed). Runs are processed and their
-//! results concatenated in Morton order, which is ascending slot order.
+//! the class of closest colour within that class's threshold. No two tasks ever judge the
+//! same candidate (no shared claims; the only atomics mark the runs a wave has listed).
+//! Runs are processed and their results concatenated in Morton order, which is ascending
+//! slot order.
 
 use std::borrow::Cow;
 use std::ops::Range;
@@ -219,7 +220,17 @@ impl<'a> State<'a> {
             block: Vec::new(),
             block_start: Vec::new(),
         };
-        state.seed_class_sums(&seeds, &seed_class, params);
+        let normals = &state.normals;
+        state.frontier = seeds
+            .par_iter()
+            .zip(seed_class)
+            .map(|(&slot, class)| Member {
+                class,
+                position: index.sorted_positions()[slot as usize],
+                normal: normals[slot as usize].unpack(),
+            })
+            .collect();
+        state.seed_class_sums(&seeds, params);
         state.open_per_cell = (0..index.cell_count())
             .into_par_iter()
             .map(|id| state.open.count_in(index.cell_slots(id)) as u32)
@@ -230,16 +241,6 @@ impl<'a> State<'a> {
             .map(|run| levels.cells(run).map(|id| state.open_per_cell[id]).sum())
             .collect();
         state.groups = seed_groups(index, levels, &seeds);
-        let normals = &state.normals;
-        state.frontier = seeds
-            .par_iter()
-            .zip(&seed_class)
-            .map(|(&slot, &class)| Member {
-                class,
-                position: index.sorted_positions()[slot as usize],
-                normal: normals[slot as usize].unpack(),
-            })
-            .collect();
         state.run_box = (0..levels.run_count())
             .into_par_iter()
             .map(|run| index.level_box(levels.cells(run).start, levels.level()))
@@ -251,22 +252,21 @@ impl<'a> State<'a> {
     }
 
     /// The classes' starting colours, normals and colour thresholds, from the seeds (the
-    /// first frontier: `seeds` ascending, of classes `seed_class`). Sums are taken over
-    /// fixed chunks and added up in chunk order, so they do not depend on the thread count.
-    fn seed_class_sums(&mut self, seeds: &[u32], seed_class: &[u16], params: &GrowingParams) {
+    /// first frontier, whose slots are `seeds`). Sums are taken over fixed chunks and added
+    /// up in chunk order, so they do not depend on the thread count.
+    fn seed_class_sums(&mut self, seeds: &[u32], params: &GrowingParams) {
         let colors = self.colors.as_deref();
         let lab_at = |slot: u32| lab_in(colors, slot as usize);
         let seeds = || {
             seeds
                 .par_chunks(SEED_CHUNK)
-                .zip(seed_class.par_chunks(SEED_CHUNK))
+                .zip(self.frontier.par_chunks(SEED_CHUNK))
         };
         let parts: Vec<Vec<ClassState>> = seeds()
-            .map(|(slots, classes)| {
+            .map(|(slots, members)| {
                 let mut part = self.classes.clone();
-                for (&slot, &ci) in slots.iter().zip(classes) {
-                    let normal = self.normals[slot as usize].unpack();
-                    part[usize::from(ci)].add(lab_at(slot), normal);
+                for (&slot, m) in slots.iter().zip(members) {
+                    part[usize::from(m.class)].add(lab_at(slot), m.normal);
                 }
                 part
             })
@@ -283,10 +283,10 @@ impl<'a> State<'a> {
         }
         let means: Vec<Lab> = self.classes.iter().map(|c| c.mean_lab).collect();
         let parts: Vec<Vec<f64>> = seeds()
-            .map(|(slots, classes)| {
+            .map(|(slots, members)| {
                 let mut spread2 = vec![0.0f64; means.len()];
-                for (&slot, &ci) in slots.iter().zip(classes) {
-                    let ci = usize::from(ci);
+                for (&slot, m) in slots.iter().zip(members) {
+                    let ci = usize::from(m.class);
                     let lab = lab_at(slot).unwrap_or_default();
                     spread2[ci] += f64::from(delta_e76_squared(lab, means[ci]));
                 }
