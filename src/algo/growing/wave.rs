@@ -157,7 +157,11 @@ pub(super) struct Joined {
 #[derive(Default)]
 struct Scratch {
     block: Vec<Member>,
+    /// `block` sorted by class, column by column.
+    block_columns: Members,
     near: Members,
+    /// A bit per member of `block_columns`: whether it is near the cell at hand.
+    near_bits: Vec<u64>,
     /// Per class of `near`: whether one of its members accepts the candidate
     /// geometrically.
     accepting: Vec<bool>,
@@ -450,17 +454,23 @@ impl<'a> State<'a> {
 
         let Scratch {
             block,
+            block_columns,
             near,
+            near_bits,
             accepting,
             open_cells,
         } = scratch;
+        block_columns.fill(block);
         for &(id, (cell_lo, cell_hi)) in &*open_cells {
             if box_box_gap2(cell_lo, cell_hi, block_lo, block_hi) > criteria.radius2 {
                 continue;
             }
-            near.fill(block, |m| {
-                box_gap2(m.position, cell_lo, cell_hi) <= criteria.radius2
-            });
+            near.fill_near(
+                block_columns,
+                (cell_lo, cell_hi),
+                criteria.radius2,
+                near_bits,
+            );
             if near.is_empty() {
                 continue;
             }
