@@ -250,11 +250,7 @@ pub fn grow_regions(
             || state.commit(&added),
             || {
                 added_points.clear();
-                added_points.par_extend(
-                    added
-                        .par_iter()
-                        .map(|join| index.original()[join.slot as usize]),
-                );
+                added_points.par_extend(added.par_iter().map(|join| join.point));
                 write_joins(labels, &added_points, &added);
             },
         );

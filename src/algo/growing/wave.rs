@@ -140,11 +140,17 @@ struct Group {
 #[derive(Clone, Copy)]
 pub(super) struct Joined {
     /// Its slot.
-    pub slot: u32,
+    slot: u32,
+    /// Its index in the cloud (read beside its position, in slot order, rather than
+    /// looked up at random when the wave's labels are written).
+    pub point: u32,
     /// Its fine cell.
     cell: u32,
     /// Its position.
     position: [f32; 3],
+    /// Its normal, as loaded for judging (the commit would otherwise load it again, at
+    /// random).
+    normal: PackedNormal,
     /// The class it joins.
     pub class: u16,
     /// `1 − ΔE / threshold` (1 without colours).
@@ -477,7 +483,8 @@ impl<'a> State<'a> {
             for slot in index.cell_slots(id).filter(|&s| self.open.contains(s)) {
                 // Geometry first: most candidates (57 % on the benchmark) have no member
                 // in reach that accepts them, and then need no colour at all.
-                let (q, nq) = (positions[slot], self.normals[slot].unpack());
+                let (q, packed) = (positions[slot], self.normals[slot]);
+                let nq = packed.unpack();
                 accepting.clear();
                 accepting.extend(
                     near.runs
@@ -511,8 +518,10 @@ impl<'a> State<'a> {
                     };
                     joined.push(Joined {
                         slot: slot as u32,
+                        point: index.original()[slot],
                         cell: id as u32,
                         position: q,
+                        normal: packed,
                         class: state.id,
                         confidence,
                         lab,
@@ -544,6 +553,7 @@ impl<'a> State<'a> {
             slot,
             cell,
             position,
+            normal,
             class,
             lab,
             ..
@@ -561,7 +571,7 @@ impl<'a> State<'a> {
             }
             let ci = usize::from(self.class_index[usize::from(class)]);
             let lab = self.colors.is_some().then_some(lab);
-            let normal = self.normals[s].unpack();
+            let normal = normal.unpack();
             self.classes[ci].add(lab, normal);
             self.frontier.push(Member {
                 class: ci as u16,
