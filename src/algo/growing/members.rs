@@ -6,6 +6,7 @@
 
 use std::ops::Range;
 
+use super::gaps::box_gap2;
 use super::{GrowingParams, NormalReference};
 
 /// The thresholds in the form the inner loop compares.
@@ -114,12 +115,7 @@ impl Members {
         for (k, ((x, y), z)) in x.iter().zip(y).zip(z).enumerate() {
             let mut bits = 0u64;
             for l in 0..LANES {
-                let g = [
-                    axis_gap(x[l], lo[0], hi[0]),
-                    axis_gap(y[l], lo[1], hi[1]),
-                    axis_gap(z[l], lo[2], hi[2]),
-                ];
-                let within = g[0] * g[0] + g[1] * g[1] + g[2] * g[2] <= radius2;
+                let within = box_gap2([x[l], y[l], z[l]], lo, hi) <= radius2;
                 bits |= u64::from(within) << l;
             }
             let j = k * LANES;
@@ -184,16 +180,6 @@ impl Members {
         }
         false
     }
-}
-
-/// How far `p` lies outside `[lo, hi]` along one axis (0 inside, NaN for a padding
-/// member). Written with compares rather than `f32::max`, whose NaN rule costs extra
-/// instructions per lane.
-#[inline]
-fn axis_gap(p: f32, lo: f32, hi: f32) -> f32 {
-    let (below, above) = (lo - p, p - hi);
-    let outside = if below > above { below } else { above };
-    if outside <= 0.0 { 0.0 } else { outside }
 }
 
 /// The indices in `range` whose bits are set in `bits`, ascending.

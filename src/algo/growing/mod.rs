@@ -33,6 +33,7 @@
 //! sets each class's threshold instead.
 //! A grown point's confidence is `1 − ΔE / threshold` (1 without colours).
 
+mod gaps;
 mod members;
 mod settings;
 mod wave;

@@ -19,6 +19,7 @@ use std::sync::atomic::{AtomicU32, Ordering};
 
 use rayon::prelude::*;
 
+use super::gaps::{box_box_gap2, box_gap2};
 use super::members::{Criteria, Member, Members};
 use super::{ClassCount, Colors, GrowingInput, GrowingParams, NormalReference, Normals};
 use crate::algo::bitset::BitSet;
@@ -709,18 +710,4 @@ fn block_runs(index: &SpatialIndex, levels: &LevelCells) -> (Vec<u32>, Vec<u32>)
         starts.push(starts[starts.len() - 1] + list.len() as u32);
     }
     (lists.concat(), starts)
-}
-
-/// Squared distance between the boxes `[lo_a, hi_a]` and `[lo_b, hi_b]` (0 when they meet).
-fn box_box_gap2(lo_a: [f32; 3], hi_a: [f32; 3], lo_b: [f32; 3], hi_b: [f32; 3]) -> f32 {
-    (0..3)
-        .map(|a| (lo_b[a] - hi_a[a]).max(lo_a[a] - hi_b[a]).max(0.0).powi(2))
-        .sum()
-}
-
-/// Squared distance from `p` to the box `[lo, hi]` (0 inside).
-fn box_gap2(p: [f32; 3], lo: [f32; 3], hi: [f32; 3]) -> f32 {
-    (0..3)
-        .map(|a| (lo[a] - p[a]).max(p[a] - hi[a]).max(0.0).powi(2))
-        .sum()
 }
