@@ -406,14 +406,14 @@ impl<'a> State<'a> {
         joined: &mut Vec<Joined>,
     ) {
         let positions = index.sorted_positions();
-        // The run's cells with open points, and their boxes (found once: each is a
-        // Morton decode).
+        // The run's cells with open points, and their boxes (found once per run).
+        let (cells, level) = (self.levels.cells(run), self.levels.level());
+        let coarse = index.coarse_coords(cells.start, level);
         scratch.open_cells.clear();
         scratch.open_cells.extend(
-            self.levels
-                .cells(run)
+            cells
                 .filter(|&id| self.open_per_cell[id] > 0)
-                .map(|id| (id, index.cell_box(id))),
+                .map(|id| (id, index.cell_box_within(id, level, coarse))),
         );
         let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
         for &(_, (cell_lo, cell_hi)) in &scratch.open_cells {

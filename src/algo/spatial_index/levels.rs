@@ -133,6 +133,15 @@ mod tests {
             assert_eq!(index.level_cell_count(level), occupied);
             let runs: usize = (0..cells.run_count()).map(|r| cells.cells(r).len()).sum();
             assert_eq!(runs, index.cell_count());
+            for run in 0..cells.run_count() {
+                let coarse = index.coarse_coords(cells.cells(run).start, level);
+                for id in cells.cells(run) {
+                    assert_eq!(
+                        index.cell_box_within(id, level, coarse),
+                        index.level_box(id, 0)
+                    );
+                }
+            }
         }
     }
 }

@@ -37,6 +37,20 @@ pub fn encode(cell: [u32; 3]) -> u64 {
     spread(cell[0]) | spread(cell[1]) << 1 | spread(cell[2]) << 2
 }
 
+/// The coordinates, within its level-`level` cell, of the fine cell with Morton key
+/// `key`: the key's low `3 × level` bits, de-interleaved one level at a time (cheaper
+/// than [`decode`] for the few levels region growing uses).
+pub fn decode_low(key: u64, level: u32) -> [u32; 3] {
+    let mut c = [0; 3];
+    for bit in 0..level.min(BITS) {
+        let triple = key >> (3 * bit);
+        for (a, c) in c.iter_mut().enumerate() {
+            *c |= ((triple >> a) as u32 & 1) << bit;
+        }
+    }
+    c
+}
+
 /// The cell coordinates of a Morton key.
 pub fn decode(key: u64) -> [u32; 3] {
     [compact(key), compact(key >> 1), compact(key >> 2)]
@@ -45,6 +59,17 @@ pub fn decode(key: u64) -> [u32; 3] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn low_bits_give_the_coordinates_within_the_coarse_cell() {
+        for cell in [[0, 0, 0], [5, 6, 7], [MAX_COORD, 3, 1_000_001], [77, 12, 9]] {
+            let key = encode(cell);
+            for level in 0..5 {
+                let within = cell.map(|c| c & ((1 << level) - 1));
+                assert_eq!(decode_low(key, level), within, "{cell:?} level {level}");
+            }
+        }
+    }
 
     #[test]
     fn round_trips_and_orders_coarse_cells_contiguously() {

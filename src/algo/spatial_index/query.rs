@@ -115,9 +115,26 @@ impl SpatialIndex {
         morton::decode(self.cell_keys[id] >> (3 * level))
     }
 
-    /// The axis-aligned box of fine cell `id` (local metres).
-    pub(crate) fn cell_box(&self, id: usize) -> ([f32; 3], [f32; 3]) {
-        self.level_box(id, 0)
+    /// The box of fine cell `id`, bit for bit as [`Self::level_box`] gives it at level 0, from
+    /// `coarse`, the coordinates of the level-`level` cell holding it: only the key's low
+    /// bits are decoded (region growing finds the boxes of a run's cells at every wave
+    /// that judges the run).
+    pub(crate) fn cell_box_within(
+        &self,
+        id: usize,
+        level: u32,
+        coarse: [u32; 3],
+    ) -> ([f32; 3], [f32; 3]) {
+        let low = morton::decode_low(self.cell_keys[id], level);
+        let c: [u32; 3] = std::array::from_fn(|a| coarse[a] << level | low[a]);
+        debug_assert_eq!(
+            c,
+            self.coarse_coords(id, 0),
+            "cell {id} is outside {coarse:?}"
+        );
+        let size = self.cell_size;
+        let lo: [f32; 3] = std::array::from_fn(|a| self.min[a] + c[a] as f32 * size);
+        (lo, lo.map(|x| x + size))
     }
 
     /// The axis-aligned box of the level-`level` cell holding fine cell `id`.
