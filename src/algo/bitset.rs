@@ -48,6 +48,12 @@ impl BitSet {
         self.words[i / 64] &= !(1 << (i % 64));
     }
 
+    /// The words holding the bits of `range` (clipped to the set), for a prefetch.
+    pub(crate) fn words_of(&self, range: Range<usize>) -> &[u64] {
+        let end = range.end.div_ceil(64).min(self.words.len());
+        &self.words[(range.start / 64).min(end)..end]
+    }
+
     /// Number of indices of `range` in the set, counted a word at a time.
     pub fn count_in(&self, range: Range<usize>) -> usize {
         let end = range.end.min(self.words.len() * 64);

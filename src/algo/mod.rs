@@ -17,6 +17,7 @@ pub mod growing;
 pub mod normals;
 pub mod outliers;
 pub mod packed_normal;
+mod prefetch;
 pub mod projection;
 pub mod propagate;
 mod scatter;

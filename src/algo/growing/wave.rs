@@ -25,6 +25,7 @@ use super::{ClassCount, Colors, GrowingInput, GrowingParams, NormalReference, No
 use crate::algo::bitset::BitSet;
 use crate::algo::color::{Lab, delta_e76_squared, srgb_to_lab};
 use crate::algo::packed_normal::PackedNormal;
+use crate::algo::prefetch::prefetch;
 use crate::algo::spatial_index::{LevelCells, SpatialIndex};
 
 /// Marks a class id that does not grow.
@@ -368,7 +369,15 @@ impl<'a> State<'a> {
             .par_chunks(RUNS_PER_TASK)
             .map_init(Scratch::default, |scratch, runs| {
                 let mut joined = Vec::new();
-                for &run in runs {
+                // The next runs' data load while this one is judged: their cells' arrays
+                // two runs ahead, their points (found from those arrays) one run ahead.
+                for (k, &run) in runs.iter().enumerate() {
+                    if let Some(&later) = runs.get(k + 2) {
+                        this.prefetch_cells(index, later as usize);
+                    }
+                    if let Some(&next) = runs.get(k + 1) {
+                        this.prefetch_points(index, next as usize);
+                    }
                     this.claim_run(
                         index,
                         &groups,
@@ -386,6 +395,29 @@ impl<'a> State<'a> {
             self.group_of_run[group.run] = NO_GROUP;
         }
         parts.iter().for_each(|part| added.extend_from_slice(part));
+    }
+
+    /// Starts loading what judging run `run` reads first: its cells' open counts, keys
+    /// and slot bounds, and its block's list of runs.
+    fn prefetch_cells(&self, index: &SpatialIndex, run: usize) {
+        let cells = self.levels.cells(run);
+        prefetch(&self.open_per_cell[cells.clone()], 256);
+        index.prefetch_cells(cells);
+        let block = self.block_start[run] as usize..self.block_start[run + 1] as usize;
+        prefetch(&self.block[block], 128);
+    }
+
+    /// Starts loading the points of run `run`: their positions, normals, colours and open
+    /// bits (the first 2 KiB of positions: about 170 points, and a run holds about 100
+    /// on average).
+    fn prefetch_points(&self, index: &SpatialIndex, run: usize) {
+        let slots = index.slots_of_cells(self.levels.cells(run));
+        prefetch(&index.sorted_positions()[slots.clone()], 2048);
+        prefetch(&self.normals[slots.clone()], 1024);
+        if let Some(colors) = &self.colors {
+            prefetch(&colors[slots.clone()], 512);
+        }
+        prefetch(self.open.words_of(slots), 64);
     }
 
     /// The occupied runs of the 3×3×3 block around run `run`.

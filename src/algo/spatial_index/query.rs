@@ -5,6 +5,7 @@ use std::ops::Range;
 use rayon::prelude::*;
 
 use super::{SpatialIndex, morton};
+use crate::algo::prefetch::prefetch;
 
 /// A neighbour found by a query.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -108,6 +109,18 @@ impl SpatialIndex {
     /// The slots of fine cell `id`.
     pub(crate) fn cell_slots(&self, id: usize) -> Range<usize> {
         self.cell_start[id] as usize..self.cell_start[id + 1] as usize
+    }
+
+    /// The slots of the consecutive fine cells `cells`.
+    pub(crate) fn slots_of_cells(&self, cells: Range<usize>) -> Range<usize> {
+        self.cell_start[cells.start] as usize..self.cell_start[cells.end] as usize
+    }
+
+    /// Starts loading what a walk over the consecutive fine cells `cells` reads first:
+    /// their keys and slot bounds ([`prefetch`]).
+    pub(crate) fn prefetch_cells(&self, cells: Range<usize>) {
+        prefetch(&self.cell_keys[cells.clone()], 256);
+        prefetch(&self.cell_start[cells.start..=cells.end], 128);
     }
 
     /// Grid coordinates of the level-`level` cell holding fine cell `id`.
