@@ -720,26 +720,38 @@ fn run_level(index: &SpatialIndex, radius: f32) -> LevelCells {
     }
 }
 
+/// Runs per task when the block lists are built (one list per task, not per run).
+const BLOCK_CHUNK: usize = 1024;
+
 /// The occupied runs of every run's 3×3×3 block, flattened, and where each run's list
 /// starts (looked up once: a wave would otherwise hash 27 coordinates per run it visits).
 fn block_runs(index: &SpatialIndex, levels: &LevelCells) -> (Vec<u32>, Vec<u32>) {
-    let level = levels.level();
-    let lists: Vec<Vec<u32>> = (0..levels.run_count())
+    let (level, runs) = (levels.level(), levels.run_count());
+    let parts: Vec<(Vec<u32>, Vec<u32>)> = (0..runs.div_ceil(BLOCK_CHUNK))
         .into_par_iter()
-        .map(|run| {
-            let center = index
-                .coarse_coords(levels.cells(run).start, level)
-                .map(i64::from);
-            SpatialIndex::block_coords(level, center)
-                .filter_map(|c| levels.run(c))
-                .map(|r| r as u32)
-                .collect()
+        .map(|part| {
+            let (mut list, mut ends) = (Vec::new(), Vec::new());
+            for run in part * BLOCK_CHUNK..((part + 1) * BLOCK_CHUNK).min(runs) {
+                let center = index
+                    .coarse_coords(levels.cells(run).start, level)
+                    .map(i64::from);
+                list.extend(
+                    SpatialIndex::block_coords(level, center)
+                        .filter_map(|c| levels.run(c))
+                        .map(|r| r as u32),
+                );
+                ends.push(list.len() as u32);
+            }
+            (list, ends)
         })
         .collect();
-    let mut starts = Vec::with_capacity(lists.len() + 1);
+    let mut starts = Vec::with_capacity(runs + 1);
     starts.push(0);
-    for list in &lists {
-        starts.push(starts[starts.len() - 1] + list.len() as u32);
+    let mut block = Vec::with_capacity(parts.iter().map(|(list, _)| list.len()).sum());
+    for (list, ends) in parts {
+        let offset = block.len() as u32;
+        starts.extend(ends.iter().map(|end| offset + end));
+        block.extend_from_slice(&list);
     }
-    (lists.concat(), starts)
+    (block, starts)
 }
