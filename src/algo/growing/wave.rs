@@ -11,7 +11,8 @@
 //! the class of closest colour within that class's threshold. No two tasks ever judge the
 //! same candidate (no shared claims; the only atomics mark the runs a wave has listed).
 //! Runs are processed and their results concatenated in Morton order, which is ascending
-//! slot order.
+//! slot order. While a task judges one run it prefetches the data of the next ones,
+//! which lie elsewhere in the arrays.
 
 use std::borrow::Cow;
 use std::ops::Range;
