@@ -143,9 +143,10 @@ impl Members {
         self.runs.is_empty()
     }
 
-    /// Whether any member of `range` (one of `runs`) accepts a candidate at `q` with normal `nq` by
-    /// the geometric criteria: within the radius, normals within the angle, and the
-    /// expansion vector `q − member` within the plane angle of the member's reference plane.
+    /// Whether any member of `range` (one of `runs`) accepts a candidate at `q` with
+    /// normal `nq` by the geometric criteria: within the radius, normals within the angle,
+    /// and the expansion vector `q − member` within the plane angle of the member's
+    /// reference plane.
     #[inline]
     pub fn any_accepts(
         &self,
