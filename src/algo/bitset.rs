@@ -125,6 +125,14 @@ mod tests {
         ] {
             let scanned = (start..end).filter(|&i| set.contains(i)).count();
             assert_eq!(set.count_in(start..end), scanned, "{start}..{end}");
+            // The words of the range hold exactly its members (outside bits masked off).
+            let words = set.words_of(start..end);
+            let first = start.min(300) / 64 * 64;
+            let in_words = (0..words.len() * 64)
+                .filter(|&b| words[b / 64] >> (b % 64) & 1 == 1)
+                .filter(|&b| (start..end).contains(&(first + b)))
+                .count();
+            assert_eq!(in_words, scanned, "words of {start}..{end}");
         }
     }
 }

@@ -228,6 +228,16 @@ mod tests {
         members
     }
 
+    /// `scattered` members from a generator seeded with `seed`, the set filled with them,
+    /// and the generator for the rest of the test.
+    fn scattered_set(seed: u64) -> (Vec<Member>, Members, Rng) {
+        let mut rng = Rng::new(seed);
+        let members = scattered(&mut rng);
+        let mut set = Members::default();
+        set.fill(&members);
+        (members, set, rng)
+    }
+
     /// The members of a set by class, as the list of (class, position) pairs.
     fn listed(set: &Members) -> Vec<(u16, [f32; 3])> {
         let mut out = Vec::new();
@@ -245,10 +255,7 @@ mod tests {
 
     #[test]
     fn near_members_are_those_within_the_radius_of_the_box() {
-        let mut rng = Rng::new(7);
-        let members = scattered(&mut rng);
-        let mut block = Members::default();
-        block.fill(&members);
+        let (members, block, mut rng) = scattered_set(7);
         let (mut near, mut bits) = (Members::default(), Vec::new());
         for _ in 0..50 {
             let lo = [rng.unit(), rng.unit(), rng.unit()];
@@ -273,10 +280,7 @@ mod tests {
 
     #[test]
     fn a_run_accepts_when_one_member_meets_all_three_criteria() {
-        let mut rng = Rng::new(11);
-        let members = scattered(&mut rng);
-        let mut set = Members::default();
-        set.fill(&members);
+        let (members, set, mut rng) = scattered_set(11);
         let params = GrowingParams {
             gsd_m: 0.05,
             ..GrowingParams::default()

@@ -669,9 +669,8 @@ fn seed_groups(index: &SpatialIndex, levels: &LevelCells, frontier: &[u32]) -> V
     (0..levels.run_count())
         .into_par_iter()
         .filter_map(|run| {
-            let cells = levels.cells(run);
-            let first = index.cell_slots(cells.start).start;
-            let last = index.cell_slots(cells.end - 1).end;
+            let slots = index.slots_of_cells(levels.cells(run));
+            let (first, last) = (slots.start, slots.end);
             let start = frontier.partition_point(|&s| (s as usize) < first);
             let end = start + frontier[start..].partition_point(|&s| (s as usize) < last);
             let mut members = (start..end).map(|k| (k, positions[frontier[k] as usize]));

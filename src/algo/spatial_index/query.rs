@@ -102,8 +102,7 @@ impl SpatialIndex {
     /// The slot range of the level-`level` cell `cell`, if it holds points.
     pub(crate) fn cell_range(&self, level: u32, cell: [u32; 3]) -> Option<Range<usize>> {
         let ids = self.cell_ids(level, cell);
-        (!ids.is_empty())
-            .then(|| self.cell_start[ids.start] as usize..self.cell_start[ids.end] as usize)
+        (!ids.is_empty()).then(|| self.slots_of_cells(ids))
     }
 
     /// The slots of fine cell `id`.
