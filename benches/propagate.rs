@@ -216,6 +216,7 @@ fn main() {
                 mapping: &mapping,
                 confidence: 1.0,
             }],
+            None,
             &FusionParams::default(),
         )
     });
@@ -234,6 +235,8 @@ fn main() {
         normals: Normals::CloudOrder(normals),
         colors: cloud.colors.as_deref().map(Colors::CloudOrder),
         eligible: Some(&outliers.inlier),
+        blocked: None,
+        weak: None,
     };
     let result = time("region growing", || {
         grow_regions(&index, &input, &mut cloud.labels, &growing, |_| {

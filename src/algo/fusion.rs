@@ -1,13 +1,17 @@
-//! Multi-view fusion of mask labels (SPEC §4.2): each image that sees a point on a
-//! labelled pixel casts a vote for that class, weighted by
+//! Multi-view fusion of mask labels (SPEC §4.2–4.3): every photo that sees a point on a
+//! labelled pixel votes for that pixel's class, and every complete photo that sees it on an
+//! unlabeled pixel votes for *background*, weighted as [`crate::algo::evidence`] says (mask
+//! confidence, view angle, resolution on the surface, distance from the mask's boundary).
+//! No view has to agree with the others: the heaviest side wins, so masks a few pixels off
+//! still label their patches' interiors, where their votes weigh in full, while their
+//! borders are decided by the views that see them from inside.
 //!
-//! `w = confidence_view × |n · ray| × (focal_px / range)`
-//!
-//! i.e. the view's mask confidence times the image resolution on the surface along the
-//! tilt (pixels per metre, foreshortened by the view angle); either geometric factor can
-//! be switched off. The class with the largest summed weight wins; exact ties go to the
-//! lowest class id. A point's confidence is the winner's share of all its votes. Sums run
-//! in (point, class, view) order, so results never depend on thread count.
+//! The class (or background) with the largest summed weight wins; exact ties go to the
+//! lowest class id, and a class beats background on a tie. A point's confidence is the
+//! winner's share of all its votes, its *margin* the winner's weight less the runner-up's:
+//! propagation trusts labels of a clear margin as growth seeds and lets growth judge the
+//! others. Sums run in (point, class, view) order, so results never depend on thread
+//! count.
 //!
 //! Provenance, per labelled point: the number of views that saw it (labelled pixel or
 //! not), the number that voted for the winner, and a bitset of those (views 0..64; later
@@ -17,6 +21,7 @@
 
 use rayon::prelude::*;
 
+use super::evidence::{BackgroundVotes, Sighting, VoteWeights};
 use super::projection::MappingResult;
 use crate::model::{LabelSource, PointLabels};
 
@@ -29,15 +34,11 @@ pub struct ViewInput<'a> {
     pub confidence: f32,
 }
 
-/// How to weigh votes.
+/// How to fuse.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FusionParams {
-    /// Weigh by `|n · ray|`.
-    pub use_view_angle: bool,
-    /// Weigh by resolution on the surface (`focal_px / range`).
-    pub use_distance: bool,
-    /// Votes at a more grazing angle than this `|n · ray|` are dropped.
-    pub min_view_cos: f32,
+    /// How a vote weighs.
+    pub weights: VoteWeights,
     /// Points whose winner holds a smaller share of the votes stay unlabeled.
     pub min_confidence: f32,
 }
@@ -45,9 +46,7 @@ pub struct FusionParams {
 impl Default for FusionParams {
     fn default() -> Self {
         Self {
-            use_view_angle: true,
-            use_distance: true,
-            min_view_cos: 0.1,
+            weights: VoteWeights::default(),
             min_confidence: 0.0,
         }
     }
@@ -58,10 +57,18 @@ impl Default for FusionParams {
 pub struct Provenance {
     /// Point index in the cloud.
     pub point: u32,
+    /// Its row in the mapped points.
+    pub row: u32,
     /// The winning class.
     pub class: u16,
-    /// The winner's share of the point's vote weight.
+    /// The winner's share of the point's vote weight (background votes included).
     pub confidence: f32,
+    /// The winner's weight less the runner-up's (another class, or background).
+    pub margin: f32,
+    /// How far inside its mask region the innermost vote for the winner was, pixels
+    /// (capped at [`crate::algo::evidence::BOUNDARY_PX`]): below the cap, every view saw
+    /// the point near a mask's border, where masks are a few pixels off together.
+    pub inside_px: u8,
     /// Views in which the point is visible.
     pub views_seen: u16,
     /// Views that voted for the winning class.
@@ -75,62 +82,84 @@ pub struct Provenance {
 pub struct FusionResult {
     /// Every labelled point, ascending point index.
     pub provenance: Vec<Provenance>,
+    /// Points whose class votes lost to background.
+    pub overruled: usize,
 }
 
-/// One vote: (point, class, view, weight).
-type Vote = (u32, u16, u16, f32);
+/// One vote: (point, class, view, weight, row, pixels from the mask's boundary).
+type Vote = (u32, u16, u16, f32, u32, u8);
 
-/// Fuses the views' observations into one label per point of a `point_count` cloud.
-pub fn fuse_views(point_count: usize, views: &[ViewInput], params: &FusionParams) -> FusionResult {
+/// Fuses the views' class observations, with the complete views' `background` votes (by
+/// row of the mapped points), into one label per point of a `point_count` cloud.
+pub fn fuse_views(
+    point_count: usize,
+    views: &[ViewInput],
+    background: Option<&BackgroundVotes>,
+    params: &FusionParams,
+) -> FusionResult {
     let mut votes: Vec<Vote> = views
         .par_iter()
         .enumerate()
         .flat_map_iter(|(v, view)| {
-            let confidence = view.confidence.clamp(0.0, 1.0);
             view.mapping.observations.iter().filter_map(move |o| {
-                if (o.point as usize) >= point_count || o.view_cos < params.min_view_cos {
+                if (o.point as usize) >= point_count {
                     return None;
                 }
-                let mut w = confidence;
-                if params.use_view_angle {
-                    w *= o.view_cos;
-                }
-                if params.use_distance {
-                    w *= o.pixels_per_m;
-                }
-                (w > 0.0 && w.is_finite()).then_some((
+                let w = params.weights.weight(&Sighting {
+                    confidence: view.confidence,
+                    view_cos: o.view_cos,
+                    pixels_per_m: o.pixels_per_m,
+                    boundary_px: o.boundary_px,
+                });
+                (w > 0.0).then_some((
                     o.point,
                     o.class,
                     v.min(u16::MAX as usize) as u16,
                     w,
+                    o.row,
+                    o.boundary_px,
                 ))
             })
         })
         .collect();
-    votes.par_sort_unstable_by_key(|&(point, class, view, _)| (point, class, view));
+    votes.par_sort_unstable_by_key(|&(point, class, view, ..)| (point, class, view));
 
     let mut result = FusionResult::default();
     for point_votes in votes.chunk_by(|a, b| a.0 == b.0) {
         let point = point_votes[0].0;
-        let total: f64 = point_votes.iter().map(|v| f64::from(v.3)).sum();
-        let mut best: Option<(f64, &[Vote])> = None;
+        let against = background.map_or(0.0, |b| f64::from(b.weight(point_votes[0].4 as usize)));
+        let total: f64 = point_votes.iter().map(|v| f64::from(v.3)).sum::<f64>() + against;
+        let (mut best, mut second): (Option<(f64, &[Vote])>, f64) = (None, against);
         for class_votes in point_votes.chunk_by(|a, b| a.1 == b.1) {
             let weight: f64 = class_votes.iter().map(|v| f64::from(v.3)).sum();
-            if best.is_none_or(|(w, _)| weight > w) {
-                best = Some((weight, class_votes));
+            match best {
+                Some((w, _)) if weight <= w => second = second.max(weight),
+                _ => {
+                    if let Some((w, _)) = best {
+                        second = second.max(w);
+                    }
+                    best = Some((weight, class_votes));
+                }
             }
         }
         let Some((weight, winners)) = best else {
             continue;
         };
+        if weight < against {
+            result.overruled += 1;
+            continue;
+        }
         let share = (weight / total) as f32;
         if share < params.min_confidence {
             continue;
         }
         result.provenance.push(Provenance {
             point,
+            row: point_votes[0].4,
             class: winners[0].1,
             confidence: share,
+            margin: (weight - second) as f32,
+            inside_px: winners.iter().map(|v| v.5).max().unwrap_or(0),
             views_seen: views_seeing(views, point),
             views_agreeing: winners.len().min(usize::from(u16::MAX)) as u16,
             agreeing_views: winners
@@ -182,6 +211,7 @@ pub fn apply_fusion(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::algo::evidence::BackgroundVotes;
     use crate::algo::projection::Observation;
     use crate::util::bitset::BitSet;
 
@@ -219,13 +249,27 @@ mod tests {
                 .iter()
                 .map(|&(point, class, view_cos, pixels_per_m)| Observation {
                     point,
+                    row: point,
                     class,
                     view_cos,
                     pixels_per_m,
+                    boundary_px: crate::algo::evidence::BOUNDARY_PX,
                 })
                 .collect(),
             grid_cell_px: 1,
             depth_grid_bytes: 0,
+        }
+    }
+
+    /// Resolution `px/m × gsd` stays under its cap here, so weights are in proportion to
+    /// `conf · cos · px/m`.
+    fn params() -> FusionParams {
+        FusionParams {
+            weights: VoteWeights {
+                gsd: 0.001,
+                ..VoteWeights::default()
+            },
+            ..FusionParams::default()
         }
     }
 
@@ -248,7 +292,7 @@ mod tests {
                 confidence: 0.4,
             },
         ];
-        let fused = fuse_views(100, &views, &FusionParams::default());
+        let fused = fuse_views(100, &views, None, &params());
         // Point 0: A 90 vs B 0.4 · 75 = 30 → 2 with 90/120.
         assert_eq!(class_of(&fused, 0), 2);
         assert!((label_of(&fused, 0).confidence - 0.75).abs() < 1e-6);
@@ -269,11 +313,14 @@ mod tests {
 
         // Without the geometric factors only the mask confidence counts.
         let flat = FusionParams {
-            use_view_angle: false,
-            use_distance: false,
-            ..FusionParams::default()
+            weights: VoteWeights {
+                use_view_angle: false,
+                use_distance: false,
+                ..params().weights
+            },
+            ..params()
         };
-        let fused = fuse_views(100, &views, &flat);
+        let fused = fuse_views(100, &views, None, &flat);
         assert_eq!(class_of(&fused, 1), 2);
         assert!((label_of(&fused, 1).confidence - 1.0 / 1.4).abs() < 1e-6);
     }
@@ -292,7 +339,7 @@ mod tests {
                 confidence: 1.0,
             },
         ];
-        let fused = fuse_views(3, &views, &FusionParams::default());
+        let fused = fuse_views(3, &views, None, &params());
         assert_eq!(class_of(&fused, 0), 5);
         assert_eq!(label_of(&fused, 0).confidence, 0.5);
         assert_eq!(
@@ -302,9 +349,9 @@ mod tests {
         );
         let strict = FusionParams {
             min_confidence: 0.6,
-            ..FusionParams::default()
+            ..params()
         };
-        assert_eq!(class_of(&fuse_views(3, &views, &strict), 0), 0);
+        assert_eq!(class_of(&fuse_views(3, &views, None, &strict), 0), 0);
         // Out-of-range observations are ignored, not a panic.
         let wild = view(3, &[], &[(99, 2, 1.0, 1.0)]);
         let fused = fuse_views(
@@ -313,9 +360,56 @@ mod tests {
                 mapping: &wild,
                 confidence: 1.0,
             }],
+            None,
             &strict,
         );
         assert!(fused.provenance.is_empty());
+    }
+
+    /// A complete photo that sees a point on an unlabeled pixel votes against its class:
+    /// two interior views of background outweigh one border view of lichen, one border
+    /// view of background does not outweigh an interior view of lichen; votes a few
+    /// pixels from a boundary weigh less than those inside.
+    #[test]
+    fn background_votes_outweigh_border_votes_and_not_interior_ones() {
+        let border = |point: u32, boundary_px: u8| Observation {
+            point,
+            row: point,
+            class: 2,
+            view_cos: 1.0,
+            pixels_per_m: 1000.0,
+            boundary_px,
+        };
+        let mut a = view(4, &[0, 1, 2, 3], &[]);
+        a.observations = vec![border(0, 0), border(1, 4), border(2, 1), border(3, 4)];
+        let mut against = BackgroundVotes::new(4);
+        let sums = against.sums_mut();
+        // Point 0: two interior background votes (weight 1 each) vs a border vote of
+        // 1/8: overruled. Point 1: one border background vote (1/8) vs an interior
+        // vote: lichen, margin 7/8. Point 2: background 0.3 vs one pixel in (3/8): lichen,
+        // narrowly. Point 3: no background vote.
+        BackgroundVotes::add(&mut sums[0], 1.0);
+        BackgroundVotes::add(&mut sums[0], 1.0);
+        BackgroundVotes::add(&mut sums[1], 0.125);
+        BackgroundVotes::add(&mut sums[2], 0.3);
+        let fused = fuse_views(
+            4,
+            &[ViewInput {
+                mapping: &a,
+                confidence: 1.0,
+            }],
+            Some(&against),
+            &params(),
+        );
+        assert_eq!(class_of(&fused, 0), 0);
+        assert_eq!(fused.overruled, 1);
+        let one = label_of(&fused, 1);
+        assert_eq!(one.class, 2);
+        assert!((one.margin - 0.875).abs() < 1e-3, "{}", one.margin);
+        assert!((one.confidence - 1.0 / 1.125).abs() < 1e-3);
+        let two = label_of(&fused, 2);
+        assert!((two.margin - 0.075).abs() < 1e-3, "{}", two.margin);
+        assert!((label_of(&fused, 3).margin - 1.0).abs() < 1e-6);
     }
 
     #[test]
@@ -327,7 +421,8 @@ mod tests {
                 mapping: &a,
                 confidence: 1.0,
             }],
-            &FusionParams::default(),
+            None,
+            &params(),
         );
         let mut labels = PointLabels::unlabeled(3);
         labels.class[1] = 9;

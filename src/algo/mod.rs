@@ -10,8 +10,10 @@
 
 pub mod color;
 pub mod damage;
+pub mod evidence;
 pub mod fusion;
 pub mod growing;
+pub mod metrics;
 pub mod normals;
 pub mod outliers;
 pub mod projection;

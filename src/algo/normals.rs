@@ -142,6 +142,22 @@ impl Facing for PackedNormal {
     }
 }
 
+/// Turns slot-ordered packed normals to face `orientation` (given normals, so that mapping
+/// and growth compare normals that agree in sense).
+pub fn orient_packed_by_slot(
+    index: &SpatialIndex,
+    normals: &mut [PackedNormal],
+    orientation: Orientation,
+) {
+    orient(index, normals, orientation);
+}
+
+/// Whether a normal can be used: finite and of about unit length.
+pub fn is_usable_normal(n: [f32; 3]) -> bool {
+    let len2 = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
+    len2.is_finite() && (0.81..=1.21).contains(&len2)
+}
+
 /// The unit normal of a neighbourhood, `None` when it does not span a plane.
 pub fn pca_normal(points: &[[f32; 3]]) -> Option<[f32; 3]> {
     if points.len() < 3 {

@@ -10,18 +10,25 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
+use super::evidence::{BOUNDARY_PX, BackgroundVotes};
 use super::fusion::{FusionParams, ViewInput, apply_fusion, fuse_views};
 use super::growing::{
-    Colors, GrowingInput, GrowingParams, GrowingResult, Normals, WaveProgress, grow_regions,
+    Colors, ColourRule, GrowingInput, GrowingParams, GrowingResult, Normals, WaveProgress,
+    grow_regions,
 };
-use super::normals::{NormalParams, Orientation, estimate_packed_normals_by_slot};
+use super::normals::{
+    NormalParams, Orientation, estimate_packed_normals_by_slot, is_usable_normal,
+    orient_packed_by_slot,
+};
 use super::outliers::{OutlierParams, remove_statistical_outliers};
 use super::projection::{
-    ClassMask, CullBounds, MappingParams, MappingPoints, MappingResult, Spacing, map_points,
+    BackgroundInput, ClassMask, CullBounds, MappingParams, MappingPoints, MappingResult, Spacing,
+    map_points,
 };
 use super::spatial_index::{IndexParams, SpatialIndex};
 use super::summary::{PropagationSummary, count_classes, summarize};
 use crate::model::{Camera, LabelImage, LabelSet, PointCloud, Scene};
+use crate::util::bitset::BitSet;
 use crate::util::freed_memory;
 use crate::util::packed_normal::{NormalColumn, PackedNormal};
 
@@ -36,6 +43,9 @@ pub struct MaskedImage<'a> {
     pub instances: Option<&'a LabelImage>,
     /// Mask confidence in [0, 1] (1 for hand-made or ground-truth masks).
     pub confidence: f32,
+    /// Whether its unlabeled pixels mean "not annotated" rather than "none of the
+    /// classes" (only its labelled pixels then vote).
+    pub partial: bool,
 }
 
 impl<'a> MaskedImage<'a> {
@@ -54,6 +64,7 @@ impl<'a> MaskedImage<'a> {
                     classes,
                     instances,
                     confidence: 1.0,
+                    partial: false,
                 })
             })
             .collect()
@@ -70,6 +81,8 @@ pub struct PropagateParams {
     /// Depth tolerance in multiples of footprint + depth cell (see
     /// [`MappingParams::depth_tolerance`]).
     pub depth_tolerance: f32,
+    /// Depth tolerance added on oblique surfaces (see [`MappingParams::slope_tolerance`]).
+    pub slope_tolerance: f32,
     /// Mask border erosion in pixels (0 = off).
     pub border_erosion_px: u32,
     /// Vote weighting.
@@ -81,32 +94,60 @@ pub struct PropagateParams {
     pub outliers: Option<OutlierParams>,
     /// Skip region growing (labels from images only).
     pub skip_growing: bool,
+    /// The growth criteria.
+    pub criteria: Criteria,
 }
 
 impl Default for PropagateParams {
     fn default() -> Self {
         Self {
             normal_k: 16,
-            // Measured on the demo scene (12 oblique photos, GT masks; sweep in
-            // BENCHMARKS.md, "Propagation accuracy"): splat 1 / tolerance 3 lets 2–3 % of
-            // the points near a patch outline take the neighbouring class (edge bleed and
-            // grazing views); splat 1.5 / tolerance 2 with 1 px of mask erosion labels
-            // fewer points from the photos but almost only right ones, and growth, which
-            // judges each point by its own colour, fills the rest: anomaly mIoU 0.94 →
-            // 0.97 with all photos. Larger splats or 2 px of erosion starve small or
-            // grazing patches of seeds.
-            splat_scale: 1.5,
-            depth_tolerance: 2.0,
-            border_erosion_px: 1,
+            // Judged on four demo seeds, random photo subsets and masks shifted, dilated
+            // and eroded by 2 px (BENCHMARKS.md, "Propagation robustness"): footprints of
+            // two spacings close the depth buffer over sparse and oblique surfaces, the
+            // tilt-aware tolerance keeps a surface from hiding itself, and mask borders
+            // vote at reduced weight instead of being eroded away.
+            splat_scale: 2.0,
+            depth_tolerance: 1.0,
+            slope_tolerance: 1.0,
+            border_erosion_px: 0,
             fusion: FusionParams::default(),
             growing: GrowingParams::default(),
             outliers: None,
             skip_growing: false,
+            criteria: Criteria::Robust,
         }
     }
 }
 
+/// Which growth criteria propagation applies.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Criteria {
+    /// SPEC §4.4: normal, plane, colour closer to the class than to its surroundings, and
+    /// no photo's evidence against it.
+    #[default]
+    Robust,
+    /// Seed 002's three: normal, plane and a colour threshold (for comparison).
+    Seed002,
+}
+
+/// A projected label's smallest margin over the runner-up (another class, or background)
+/// for growth to take it as a seed unquestioned: one interior vote at half weight.
+pub const SEED_MARGIN: f32 = 0.5;
+
+/// Summed background weight from which a point is not grown into (one complete photo
+/// seeing it head-on, from inside an unlabeled region, at half the scene's resolution).
+pub const BLOCK_WEIGHT: f32 = 0.5;
+
 impl PropagateParams {
+    /// How fusion weighs votes: the configured weights with the scene's GSD as the
+    /// resolution reference.
+    pub fn fusion_params(&self) -> FusionParams {
+        let mut fusion = self.fusion;
+        fusion.weights.gsd = self.growing.gsd_m;
+        fusion
+    }
+
     /// The mapping options of these parameters, with `spacing` per row of the mapped
     /// points ([`SPACING_K`]-neighbour local spacing, see [`local_spacing`]).
     pub fn mapping<'a>(&self, spacing: &'a [f32]) -> MappingParams<'a> {
@@ -115,6 +156,7 @@ impl PropagateParams {
             splat_scale: self.splat_scale,
             depth_tolerance: self.depth_tolerance,
             border_erosion_px: self.border_erosion_px,
+            slope_tolerance: self.slope_tolerance,
             ..MappingParams::default()
         }
     }
@@ -127,7 +169,9 @@ pub const SPACING_K: usize = 4;
 /// footprints (for seeing through the same depth test elsewhere, e.g. the app's pixel map).
 pub fn local_spacing(positions: &[[f32; 3]]) -> Vec<f32> {
     let index = SpatialIndex::build(positions, &IndexParams::default());
-    index.to_cloud_order(&index.local_spacing_by_slot(SPACING_K))
+    let mut spacing = index.local_spacing_by_slot(SPACING_K);
+    index.zero_lone_spacing(&mut spacing);
+    index.to_cloud_order(&spacing)
 }
 
 /// Wall-clock seconds spent per stage.
@@ -167,8 +211,62 @@ pub struct PropagateReport {
     /// The most depth-grid memory one image's mapping held, bytes (an image buffer, like
     /// the masks; for memory accounting).
     pub depth_grid_bytes: usize,
+    /// What the user should know about the input or the result.
+    pub warnings: Vec<PropagateWarning>,
     /// Time per stage.
     pub timings: PropagateTimings,
+}
+
+/// Something propagation worked around or could not do well, for the user to see.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PropagateWarning {
+    /// Some of the cloud's normals were not finite unit vectors: all were estimated.
+    NormalsReplaced {
+        /// How many were unusable.
+        unusable: usize,
+    },
+    /// The growth radius is under twice the median point spacing: few points have a
+    /// neighbour in reach, so growth barely spreads.
+    RadiusUnderSpacing {
+        /// The growth radius, scene units.
+        radius: f32,
+        /// The median local spacing, scene units.
+        spacing: f32,
+    },
+    /// Growth stopped at its wave limit with points still joining.
+    WaveLimit {
+        /// The limit.
+        waves: usize,
+    },
+    /// The cloud has no colours: growth judged geometry only and stopped after a few
+    /// waves.
+    Colourless {
+        /// The waves it was allowed.
+        waves: usize,
+    },
+}
+
+impl std::fmt::Display for PropagateWarning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::NormalsReplaced { unusable } => write!(
+                f,
+                "{unusable} of the cloud's normals are not finite unit vectors; all normals were estimated"
+            ),
+            Self::RadiusUnderSpacing { radius, spacing } => write!(
+                f,
+                "growth radius {radius:.4} is under twice the median point spacing {spacing:.4}: growth barely spreads (raise --gsd or --radius-gsd)"
+            ),
+            Self::WaveLimit { waves } => write!(
+                f,
+                "growth stopped at its limit of {waves} waves with points still joining (raise --max-waves)"
+            ),
+            Self::Colourless { waves } => write!(
+                f,
+                "the cloud has no colours: growth judged normals and planes only and stopped after {waves} waves"
+            ),
+        }
+    }
 }
 
 /// Why propagation could not run.
@@ -238,9 +336,12 @@ pub fn propagate(
         }
         packed_normals
     });
-    stage(&mut restore_secs, || {
-        cloud.normals = packed_normals.map(|n| n.par_iter().map(|p| p.unpack()).collect());
-    });
+    // Estimated normals are kept; a cloud's own stay as they were.
+    if let Some(packed) = packed_normals {
+        stage(&mut restore_secs, || {
+            cloud.normals = Some(packed.par_iter().map(|p| p.unpack()).collect());
+        });
+    }
     outcome.map(|mut report| {
         report.timings.index_secs = index_secs;
         report.timings.restore_secs = restore_secs;
@@ -276,28 +377,36 @@ fn propagate_indexed(
     // Mapping and growth read the normals in the index's slot order, packed (6 B/point,
     // see `packed_normal`); estimated ones stay so until growth is done, so the
     // cloud-order `f32` column never sits beside them.
-    let estimated_normals = cloud.normals.is_none();
-    let (slot_normals, spacing) = match cloud.normals.as_deref() {
+    // Given normals are used only if every one is finite and of unit length; else they
+    // are estimated like missing ones (reported).
+    let unusable = cloud.normals.as_deref().map_or(0, |n| {
+        n.par_iter().filter(|n| !is_usable_normal(**n)).count()
+    });
+    let given = cloud.normals.as_deref().filter(|_| unusable == 0);
+    let estimated_normals = given.is_none();
+    let centres: Vec<[f32; 3]> = images
+        .iter()
+        .map(|i| {
+            let c = i.camera.center_in_world() - cloud.origin;
+            [c.x as f32, c.y as f32, c.z as f32]
+        })
+        .collect();
+    let orientation = if centres.is_empty() {
+        Orientation::Unoriented
+    } else {
+        Orientation::TowardsNearestCamera(&centres)
+    };
+    let (slot_normals, spacing) = match given {
         Some(normals) => {
-            let slot_normals = index.to_slot_order_with(normals, |n| PackedNormal::pack(*n));
+            let mut slot_normals = index.to_slot_order_with(normals, |n| PackedNormal::pack(*n));
+            // Turned towards the cameras, as estimated ones are.
+            orient_packed_by_slot(index, &mut slot_normals, orientation);
             let spacing = stage(&mut timings.spacing_secs, || {
                 index.local_spacing_by_slot(SPACING_K)
             });
             (slot_normals, spacing)
         }
         None => stage(&mut timings.normals_secs, || {
-            let centres: Vec<[f32; 3]> = images
-                .iter()
-                .map(|i| {
-                    let c = i.camera.center_in_world() - cloud.origin;
-                    [c.x as f32, c.y as f32, c.z as f32]
-                })
-                .collect();
-            let orientation = if centres.is_empty() {
-                Orientation::Unoriented
-            } else {
-                Orientation::TowardsNearestCamera(&centres)
-            };
             let result = estimate_packed_normals_by_slot(
                 index,
                 &NormalParams {
@@ -309,6 +418,20 @@ fn propagate_indexed(
             (result.normals, result.spacing)
         }),
     };
+    let mut warnings = Vec::new();
+    if unusable > 0 {
+        warnings.push(PropagateWarning::NormalsReplaced { unusable });
+    }
+    // A stray point must not hide the surface around it.
+    let mut spacing = spacing;
+    index.zero_lone_spacing(&mut spacing);
+    let median_spacing = median(&spacing);
+    if params.growing.radius_m() < 2.0 * median_spacing {
+        warnings.push(PropagateWarning::RadiusUnderSpacing {
+            radius: params.growing.radius_m(),
+            spacing: median_spacing,
+        });
+    }
 
     let mut outliers = 0;
     let eligible = params.outliers.as_ref().map(|outlier_params| {
@@ -321,6 +444,11 @@ fn propagate_indexed(
     // Those were the last neighbour queries: mapping and growth walk cells and runs.
     index.release_neighbour_queries();
 
+    // Complete photos' votes against every class, and their instance masks' against
+    // every instance, by slot (2 B/point each).
+    let mut background = BackgroundVotes::new(index.len());
+    let has_instances = images.iter().any(|image| image.instances.is_some());
+    let mut instance_background = BackgroundVotes::new(if has_instances { index.len() } else { 0 });
     let (class_maps, instance_maps) = map_images(
         cloud,
         index,
@@ -328,6 +456,7 @@ fn propagate_indexed(
         &slot_normals,
         images,
         params,
+        [&mut background, &mut instance_background],
         &mut timings,
     )?;
 
@@ -335,11 +464,20 @@ fn propagate_indexed(
         .map(|(mapping, _)| mapping.depth_grid_bytes)
         .max()
         .unwrap_or(0);
-    let projected = stage(&mut timings.fusion_secs, || {
-        fuse_into_labels(cloud, &class_maps, &instance_maps, &params.fusion)
+    let fusion = params.fusion_params();
+    let (projected, weak) = stage(&mut timings.fusion_secs, || {
+        let backgrounds = [&background, &instance_background];
+        fuse_into_labels(cloud, &class_maps, &instance_maps, backgrounds, &fusion)
     });
     drop((class_maps, instance_maps));
     let projected_counts = count_classes(&cloud.labels.class);
+    // Points that the complete photos see, and see as none of the classes, are not
+    // grown into, and labels of a narrow margin are judged again by growth (SPEC §4.3;
+    // seed 002's criteria have neither).
+    let robust = params.criteria == Criteria::Robust;
+    let blocked = robust.then(|| background.at_least(BLOCK_WEIGHT));
+    let weak = robust.then_some(weak);
+    drop(background);
 
     let growing = if params.skip_growing {
         None
@@ -348,11 +486,26 @@ fn propagate_indexed(
             normals: Normals::SlotOrder(&slot_normals),
             colors: slot_colors.map(Colors::SlotOrder),
             eligible: eligible.as_deref(),
+            blocked: blocked.as_ref(),
+            weak: weak.as_ref(),
         };
+        let mut growing = params.growing.clone();
+        if !robust {
+            growing.colour = ColourRule::Threshold;
+        }
         let result = stage(&mut timings.growing_secs, || {
-            grow_regions(index, &input, &mut cloud.labels, &params.growing, progress)
+            grow_regions(index, &input, &mut cloud.labels, &growing, progress)
         })
         .map_err(|e| PropagateError::Growing(e.to_string()))?;
+        if result.colourless {
+            warnings.push(PropagateWarning::Colourless {
+                waves: growing.colourless_waves,
+            });
+        } else if result.hit_wave_limit {
+            warnings.push(PropagateWarning::WaveLimit {
+                waves: growing.max_waves,
+            });
+        }
         Some(result)
     };
     let report = PropagateReport {
@@ -366,21 +519,40 @@ fn propagate_indexed(
         estimated_normals,
         outliers,
         depth_grid_bytes,
+        warnings,
         timings,
     };
     Ok((report, estimated_normals.then_some(slot_normals)))
 }
 
-/// Fuses the class maps into the cloud's labels (and the instance maps into its instance
-/// ids); the number of points labelled. The fusion tables are dropped on return.
+/// The median of `values` (0 when empty), from an even sample of at most a million of
+/// them (a warning's figure: no copy of a 100 M-point column).
+fn median(values: &[f32]) -> f32 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    let step = values.len().div_ceil(1 << 20);
+    let mut sorted: Vec<f32> = values.iter().step_by(step).copied().collect();
+    let middle = sorted.len() / 2;
+    let (_, median, _) = sorted.select_nth_unstable_by(middle, f32::total_cmp);
+    *median
+}
+
+/// Fuses the class maps into the cloud's labels and the instance maps into its instance
+/// ids, each against the complete photos' votes for none (`backgrounds`: of the class
+/// masks, of the instance masks); the number of points
+/// labelled, and the rows of those growth should not trust: labelled by a margin under
+/// [`SEED_MARGIN`], or seen by no view from [`BOUNDARY_PX`] or more inside its mask region.
+/// The fusion tables are dropped on return.
 fn fuse_into_labels(
     cloud: &mut PointCloud,
     class_maps: &[(MappingResult, f32)],
     instance_maps: &[(MappingResult, f32)],
+    [background, instance_background]: [&BackgroundVotes; 2],
     params: &FusionParams,
-) -> usize {
+) -> (usize, BitSet) {
     let point_count = cloud.labels.class.len();
-    let fuse = |maps: &[(MappingResult, f32)]| {
+    let fuse = |maps: &[(MappingResult, f32)], background| {
         let views: Vec<ViewInput<'_>> = maps
             .iter()
             .map(|(mapping, confidence)| ViewInput {
@@ -388,24 +560,35 @@ fn fuse_into_labels(
                 confidence: *confidence,
             })
             .collect();
-        fuse_views(point_count, &views, params)
+        fuse_views(point_count, &views, background, params)
     };
-    let projected = apply_fusion(&fuse(class_maps), &mut cloud.labels, false);
+    let classes = fuse(class_maps, Some(background));
+    let mut weak = BitSet::new(background.len());
+    for p in classes
+        .provenance
+        .iter()
+        .filter(|p| p.margin < SEED_MARGIN || p.inside_px < BOUNDARY_PX)
+    {
+        weak.insert(p.row as usize);
+    }
+    let projected = apply_fusion(&classes, &mut cloud.labels, false);
     if !instance_maps.is_empty() {
-        let instances = fuse(instance_maps);
+        let instances = fuse(instance_maps, Some(instance_background));
         for p in &instances.provenance {
             cloud.labels.instance[p.point as usize] = u32::from(p.class);
         }
     }
-    projected
+    (projected, weak)
 }
 
 /// One mapping per image, with the image's mask confidence.
 type ImageMaps = Vec<(MappingResult, f32)>;
 
 /// Maps every image's class masks (and instance masks, where given) onto the cloud,
-/// walking it in the index's Morton order. The spacing it needs is dropped on return,
+/// walking it in the index's Morton order; complete photos add their votes for none to
+/// `backgrounds` (of the class masks, of the instance masks). The spacing it needs is dropped on return,
 /// before growth allocates its state.
+#[allow(clippy::too_many_arguments)]
 fn map_images(
     cloud: &PointCloud,
     index: &SpatialIndex,
@@ -413,6 +596,7 @@ fn map_images(
     slot_normals: &[PackedNormal],
     images: &[MaskedImage<'_>],
     params: &PropagateParams,
+    [background, instance_background]: [&mut BackgroundVotes; 2],
     timings: &mut PropagateTimings,
 ) -> Result<(ImageMaps, ImageMaps), PropagateError> {
     // Mapping walks the points in the index's Morton order (see `projection`).
@@ -425,18 +609,22 @@ fn map_images(
         bounds: Some(&bounds),
     };
     let mapping_params = params.mapping(&spacing);
+    let weights = params.fusion_params().weights;
     let map = |image: usize,
                camera: &Camera,
-               mask: &LabelImage|
+               mask: &LabelImage,
+               against: Option<BackgroundInput<'_>>|
      -> Result<MappingResult, PropagateError> {
         let mask = ClassMask {
             width: mask.width,
             height: mask.height,
             pixels: &mask.values,
         };
-        map_points(&points, camera, &mask, &mapping_params).map_err(|e| PropagateError::Mapping {
-            image,
-            reason: e.to_string(),
+        map_points(&points, camera, &mask, &mapping_params, against).map_err(|e| {
+            PropagateError::Mapping {
+                image,
+                reason: e.to_string(),
+            }
         })
     };
     let mut class_maps = Vec::with_capacity(images.len());
@@ -444,9 +632,22 @@ fn map_images(
     for (i, image) in images.iter().enumerate() {
         let mut secs = 0.0;
         stage(&mut secs, || -> Result<(), PropagateError> {
-            class_maps.push((map(i, image.camera, image.classes)?, image.confidence));
+            let against = (!image.partial).then_some(BackgroundInput {
+                votes: &mut *background,
+                weights,
+                confidence: image.confidence,
+            });
+            class_maps.push((
+                map(i, image.camera, image.classes, against)?,
+                image.confidence,
+            ));
             if let Some(instances) = image.instances {
-                instance_maps.push((map(i, image.camera, instances)?, image.confidence));
+                let against = (!image.partial).then_some(BackgroundInput {
+                    votes: &mut *instance_background,
+                    weights,
+                    confidence: image.confidence,
+                });
+                instance_maps.push((map(i, image.camera, instances, against)?, image.confidence));
             }
             Ok(())
         })?;
@@ -503,11 +704,13 @@ mod tests {
                 .map(|i| if i % 500 < 250 { 2 } else { 0 })
                 .collect(),
         };
+        // A partial mask: its unlabeled half says nothing.
         let image = MaskedImage {
             camera: &camera,
             classes: &mask,
             instances: None,
             confidence: 1.0,
+            partial: true,
         };
         let labels = LabelSet::heritage_default();
         let run = |cloud: &mut PointCloud, image| {
@@ -532,6 +735,24 @@ mod tests {
         assert!(report.projected >= left * 9 / 10 && report.projected <= left + before.len() / 50);
         // The wall is flat and of one colour: growth labels all of it.
         assert!(cloud.labels.class.iter().all(|&c| c == 2));
+        // The same mask complete: its unlabeled half is evidence against growing there,
+        // bar a border of the width at which its votes weigh less than a full vote's half.
+        let (mut complete, _) = wall();
+        run(
+            &mut complete,
+            MaskedImage {
+                partial: false,
+                ..image
+            },
+        )
+        .unwrap();
+        let grown_right = (complete.positions.iter().zip(&complete.labels.class))
+            .filter(|(p, c)| p[0] > 0.03 && **c == 2)
+            .count();
+        assert_eq!(
+            grown_right, 0,
+            "grown over the complete mask's unlabeled half"
+        );
 
         let (mut cloud, camera) = wall();
         let broken = LabelImage {
@@ -573,6 +794,7 @@ mod tests {
             classes: &mask,
             instances: None,
             confidence: 1.0,
+            partial: false,
         };
         let params = PropagateParams {
             skip_growing: true,

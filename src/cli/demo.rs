@@ -7,7 +7,7 @@ use anyhow::Context as _;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::demo::{DemoParams, Progress, generate};
+use crate::demo::{Contrast, DemoParams, Progress, generate};
 
 /// Options of `ashlar demo`.
 #[derive(Args, Clone, Debug, PartialEq)]
@@ -27,9 +27,21 @@ pub struct DemoArgs {
     /// Seed of everything random.
     #[arg(long, default_value_t = DemoParams::default().seed)]
     pub seed: u64,
+    /// `low` brings the anomaly colours within ΔE 10 of the stone under them.
+    #[arg(long, value_enum, default_value_t = ContrastArg::Normal)]
+    pub contrast: ContrastArg,
     /// Only write the scene (do not open the app).
     #[arg(long)]
     pub headless: bool,
+}
+
+/// `--contrast` values.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ContrastArg {
+    /// Each anomaly's own colour.
+    Normal,
+    /// Anomalies within ΔE 10 of the stone.
+    Low,
 }
 
 /// Parses `WIDTHxHEIGHT`.
@@ -54,6 +66,10 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         width: args.size.0,
         height: args.size.1,
         seed: args.seed,
+        contrast: match args.contrast {
+            ContrastArg::Normal => Contrast::Normal,
+            ContrastArg::Low => Contrast::Low,
+        },
     };
     let bar = ProgressBar::new(1);
     bar.set_style(

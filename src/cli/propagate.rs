@@ -11,7 +11,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use super::SceneArgs;
 use crate::algo::growing::NormalReference;
 use crate::algo::outliers::OutlierParams;
-use crate::algo::propagate::{MaskedImage, PropagateParams, PropagateReport, propagate};
+use crate::algo::propagate::{Criteria, MaskedImage, PropagateParams, PropagateReport, propagate};
 use crate::algo::summary::PropagationSummary;
 use crate::export::write_split_classes;
 use crate::io::masks::{ImageMasks, read_mask_dir};
@@ -56,9 +56,21 @@ pub struct PropagateArgs {
     /// Compare normals with the class's mean normal instead of the local one.
     #[arg(long)]
     pub global_normal: bool,
-    /// Mask border erosion in pixels (against edge bleed; growth relabels the border).
-    #[arg(long, value_name = "PX", default_value_t = 1)]
+    /// Mask border erosion in pixels (0 = off; mask borders already vote at reduced
+    /// weight).
+    #[arg(long, value_name = "PX", default_value_t = 0)]
     pub erode: u32,
+    /// Photos annotated only in part (file stems, comma-separated): their unlabeled
+    /// pixels mean "not annotated", so they do not vote against the classes.
+    #[arg(long, value_name = "STEMS", value_delimiter = ',')]
+    pub partial: Vec<String>,
+    /// Growth criteria: `robust` (SPEC §4.4) or `seed002` (the paper's three, for
+    /// comparison).
+    #[arg(long, value_enum, default_value_t = CriteriaArg::Robust)]
+    pub criteria: CriteriaArg,
+    /// Stop growth after this many waves.
+    #[arg(long, value_name = "N")]
+    pub max_waves: Option<usize>,
     /// Remove statistical outliers (k = 16, 2σ) from growth.
     #[arg(long)]
     pub outliers: bool,
@@ -74,6 +86,24 @@ pub struct PropagateArgs {
     /// Print the time spent per stage.
     #[arg(long)]
     pub timings: bool,
+}
+
+/// The `--criteria` choices.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum CriteriaArg {
+    /// Normal, plane, class-versus-surroundings colour, and the photos' evidence.
+    Robust,
+    /// Seed 002: normal, plane and a colour threshold.
+    Seed002,
+}
+
+impl From<CriteriaArg> for Criteria {
+    fn from(arg: CriteriaArg) -> Self {
+        match arg {
+            CriteriaArg::Robust => Criteria::Robust,
+            CriteriaArg::Seed002 => Criteria::Seed002,
+        }
+    }
 }
 
 /// Runs `ashlar propagate`.
@@ -93,7 +123,8 @@ pub fn run(args: &PropagateArgs) -> anyhow::Result<()> {
         );
     };
     let masks = read_mask_dir(&args.masks, &scene, &labels)?;
-    let images = masked_images(&scene, &masks, true);
+    let mut images = masked_images(&scene, &masks, true);
+    mark_partial(&mut images, &scene, &masks, &args.partial)?;
     if images.is_empty() {
         bail!(
             "{}: no class masks found (one PNG per image, same stem)",
@@ -136,19 +167,46 @@ pub fn run(args: &PropagateArgs) -> anyhow::Result<()> {
     print!("{}", summary_table(&report.summary));
     if let Some(growing) = &report.growing {
         println!(
-            "grown {} points in {} waves{}",
+            "grown {} points in {} waves{}; {} projected labels of a narrow margin judged again",
             growing.grown,
             growing.waves,
             if growing.cancelled {
                 " (cancelled)"
             } else {
                 ""
-            }
+            },
+            growing.reopened
         );
+    }
+    for warning in &report.warnings {
+        eprintln!("warning: {warning}");
     }
     println!("wrote {}", args.out.display());
     if args.timings {
         print!("{}", timings_table(&report, load_secs, write_secs));
+    }
+    Ok(())
+}
+
+/// Marks the photos named in `stems` as partly annotated; a stem that names no photo
+/// with a class mask is an error (a typo would otherwise silently change the result).
+fn mark_partial(
+    images: &mut [MaskedImage<'_>],
+    scene: &Scene,
+    masks: &[ImageMasks],
+    stems: &[String],
+) -> anyhow::Result<()> {
+    let labelled: Vec<usize> = masks
+        .iter()
+        .filter(|m| m.classes.is_some())
+        .map(|m| m.image)
+        .collect();
+    for stem in stems {
+        let position = labelled
+            .iter()
+            .position(|&i| scene.images[i].stem() == stem)
+            .with_context(|| format!("--partial {stem}: no photo of that stem has a class mask"))?;
+        images[position].partial = true;
     }
     Ok(())
 }
@@ -172,9 +230,13 @@ fn params(args: &PropagateArgs, gsd_m: f32) -> PropagateParams {
         border_erosion_px: args.erode,
         skip_growing: args.no_grow,
         outliers: args.outliers.then(OutlierParams::default),
+        criteria: args.criteria.into(),
         ..PropagateParams::default()
     };
     let growing = &mut params.growing;
+    if let Some(v) = args.max_waves {
+        growing.max_waves = v;
+    }
     growing.gsd_m = gsd_m;
     growing.radius_gsd_factor = args.radius_gsd;
     if let Some(v) = args.normal_angle {

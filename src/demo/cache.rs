@@ -52,6 +52,7 @@ pub fn scene_folder(
                     width,
                     height,
                     seed,
+                    contrast: crate::demo::Contrast::Normal,
                 };
                 generate(&params, progress)?;
             }

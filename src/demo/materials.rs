@@ -17,6 +17,7 @@ use nalgebra::Vector3;
 use super::arch::Bridge;
 use super::merlons::Merlon;
 use super::noise::{fbm_filtered, gradient};
+use super::params::Contrast;
 use super::params::Layout;
 use super::patches::{Patch, SurfaceLabel};
 use super::surface::{FaceKind, Structure};
@@ -125,6 +126,8 @@ pub struct MaterialContext<'a> {
     pub patches: &'a [Patch],
     /// Scene seed.
     pub seed: u64,
+    /// How far the anomaly colours stand out.
+    pub contrast: Contrast,
 }
 
 impl<'a> MaterialContext<'a> {
@@ -135,6 +138,7 @@ impl<'a> MaterialContext<'a> {
         bridge: &'a Bridge,
         patches: &'a [Patch],
         seed: u64,
+        contrast: Contrast,
     ) -> Self {
         Self {
             frame: WallFrame::new(layout),
@@ -143,6 +147,7 @@ impl<'a> MaterialContext<'a> {
             bridge,
             patches,
             seed,
+            contrast,
         }
     }
 
@@ -162,7 +167,13 @@ impl<'a> MaterialContext<'a> {
         }
         let base = self.masonry(structure, face, p, n, footprint);
         match label.patch {
-            Some(k) => self.anomaly(&self.patches[k as usize], k, p, base, footprint),
+            Some(k) => {
+                let colour = self.anomaly(&self.patches[k as usize], k, p, base, footprint);
+                match self.contrast {
+                    Contrast::Normal => colour,
+                    Contrast::Low => within_delta_e(base, colour, LOW_CONTRAST_DELTA_E),
+                }
+            }
             None => base,
         }
     }
@@ -352,6 +363,22 @@ impl<'a> MaterialContext<'a> {
             _ => base,
         }
     }
+}
+
+/// How far anomaly colours stand from the masonry with [`Contrast::Low`], CIE76 ΔE.
+const LOW_CONTRAST_DELTA_E: f64 = 10.0;
+
+/// `colour` pulled along the straight line towards `base` until it is at most `delta_e`
+/// from it in CIELAB (albedos are the sRGB values a photo shows under full light).
+fn within_delta_e(base: [f64; 3], colour: [f64; 3], delta_e: f64) -> [f64; 3] {
+    let lab = |c: [f64; 3]| {
+        crate::algo::color::srgb_to_lab(c.map(|x| (x * 255.0).round().clamp(0.0, 255.0) as u8))
+    };
+    let distance = f64::from(crate::algo::color::delta_e76(lab(base), lab(colour)));
+    if distance <= delta_e {
+        return colour;
+    }
+    mix(base, colour, delta_e / distance)
 }
 
 /// `c · t` per channel.

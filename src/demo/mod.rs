@@ -32,15 +32,18 @@ pub mod merlons;
 pub mod noise;
 pub mod params;
 pub mod patches;
+pub mod perturb;
 pub mod polyhedron;
 pub mod raster;
 pub mod raycast;
 pub mod refine;
 pub mod render;
+pub mod robustness;
 pub mod sampling;
 pub mod shadow;
 pub mod site;
 pub mod surface;
+pub mod visibility;
 pub mod wall;
 pub mod write;
 
@@ -53,7 +56,7 @@ use std::time::Instant;
 
 use nalgebra::Vector3;
 
-pub use params::DemoParams;
+pub use params::{Contrast, DemoParams};
 
 use crate::io::FormatError;
 use crate::model::CameraModel;
@@ -168,7 +171,8 @@ pub fn generate(
     };
 
     report(progress, Stage::Geometry, 0, 1);
-    let site = site::Site::build(params.seed);
+    let mut site = site::Site::build(params.seed);
+    site.contrast = params.contrast;
     let views = cameras::plan_views(
         &site,
         params.images,

@@ -21,6 +21,20 @@ pub struct DemoParams {
     pub height: u32,
     /// Seed of everything random.
     pub seed: u64,
+    /// How far the anomaly colours stand out from the stone.
+    pub contrast: Contrast,
+}
+
+/// How far the anomaly colours stand out from the masonry under them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Contrast {
+    /// Each anomaly's own colour (yellow lichen, white crust, green plants).
+    #[default]
+    Normal,
+    /// Every anomaly colour pulled towards the masonry under it until the two are at most
+    /// ΔE 10 apart (CIE76 on the albedo): grey-green lichen on grey stone, the case a
+    /// colour threshold alone cannot separate.
+    Low,
 }
 
 impl Default for DemoParams {
@@ -32,6 +46,7 @@ impl Default for DemoParams {
             width: 1600,
             height: 1200,
             seed: 1,
+            contrast: Contrast::Normal,
         }
     }
 }

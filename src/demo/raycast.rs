@@ -12,6 +12,7 @@ use rayon::prelude::*;
 use super::raster::{IdBuffer, NO_TRIANGLE, ScreenTriangle, rasterize};
 use super::render::RayMap;
 use super::site::Site;
+use crate::model::Camera;
 
 /// Near clipping distance (m).
 const NEAR_M: f64 = 0.1;
@@ -23,8 +24,22 @@ pub struct Lookup {
     scale: f64,
 }
 
+/// The site's mesh vertices in `camera`'s frame, and their lookup raster: what every
+/// exact ray cast through that camera needs.
+pub fn view_of_mesh(site: &Site, camera: &Camera, map: &RayMap) -> (Vec<Vector3<f64>>, Lookup) {
+    let pose = &camera.camera_from_world;
+    let cam: Vec<Vector3<f64>> = site
+        .mesh
+        .positions
+        .par_iter()
+        .map(|p| pose.transform_point(p))
+        .collect();
+    let lookup = build_lookup(site, &cam, map, camera.focal_px());
+    (cam, lookup)
+}
+
 /// Projects and rasterizes the mesh for one view.
-pub fn build_lookup(site: &Site, cam: &[Vector3<f64>], map: &RayMap, focal: f64) -> Lookup {
+fn build_lookup(site: &Site, cam: &[Vector3<f64>], map: &RayMap, focal: f64) -> Lookup {
     let margin = 3.0 / focal;
     let origin = [map.bounds[0] - margin, map.bounds[1] - margin];
     let width = ((map.bounds[2] + margin - origin[0]) * focal).ceil() as usize + 1;

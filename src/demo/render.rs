@@ -25,7 +25,7 @@ use nalgebra::Vector3;
 use rayon::prelude::*;
 
 use super::raster::NO_TRIANGLE;
-use super::raycast::{build_lookup, hit};
+use super::raycast::{hit, view_of_mesh};
 use super::shadow::ShadowMap;
 use super::site::Site;
 use crate::model::Camera;
@@ -131,13 +131,7 @@ pub fn render_view(
     index: u64,
 ) -> RenderedView {
     let pose = &camera.camera_from_world;
-    let cam: Vec<Vector3<f64>> = site
-        .mesh
-        .positions
-        .par_iter()
-        .map(|p| pose.transform_point(p))
-        .collect();
-    let lookup = build_lookup(site, &cam, map, camera.focal_px());
+    let (cam, lookup) = view_of_mesh(site, camera, map);
     let eye = camera.center_in_world();
     let materials = site.materials();
     let focal = camera.focal_px();

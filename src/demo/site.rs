@@ -6,7 +6,7 @@ use nalgebra::Vector3;
 use super::arch::Bridge;
 use super::materials::MaterialContext;
 use super::merlons::{Merlon, build_merlons, plan_merlons};
-use super::params::Layout;
+use super::params::{Contrast, Layout};
 use super::patches::{Patch, PatchIndex, SurfaceLabel, label_at, plan_patches};
 use super::surface::{SceneMesh, Structure};
 use super::wall::{Terrain, WallFrame, build_ground, build_wall};
@@ -36,6 +36,8 @@ pub struct Site {
     pub ground_normals: Vec<Vector3<f64>>,
     /// Scene seed.
     pub seed: u64,
+    /// How far the anomaly colours stand out (set after [`Site::build`]).
+    pub contrast: Contrast,
 }
 
 impl Site {
@@ -97,6 +99,7 @@ impl Site {
             mesh,
             ground_normals,
             seed,
+            contrast: Contrast::Normal,
         }
     }
 
@@ -153,6 +156,7 @@ impl Site {
             &self.bridge,
             &self.patches,
             self.seed,
+            self.contrast,
         )
     }
 }

@@ -91,6 +91,9 @@ pub struct ImageAnnotation {
     pub classes: LabelImage,
     /// Instance ids per pixel, if any object was outlined; same size as `classes`.
     pub instances: Option<InstanceImage>,
+    /// Whether the photo is annotated only in part: its unlabeled pixels mean "not
+    /// annotated", not "none of the classes" (SPEC §4.3).
+    pub partial: bool,
 }
 
 impl ImageAnnotation {
@@ -99,11 +102,13 @@ impl ImageAnnotation {
         Self {
             classes: LabelImage::empty(width, height),
             instances: None,
+            partial: false,
         }
     }
 }
 
-/// The user's region-growing settings (seed 002's three criteria and the radius); the
+/// The user's region-growing settings (the criteria's angles, seed 002's colour threshold
+/// and the radius); the
 /// defaults equal `algo::growing::GrowingParams::default()` (tested there, where the
 /// conversions live).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -120,6 +125,10 @@ pub struct GrowthSettings {
     /// Compare with the class's mean normal instead of the local one.
     #[serde(default)]
     pub global_normal: bool,
+    /// Grow by seed 002's three criteria (a ΔE threshold, no evidence from the photos)
+    /// instead of SPEC §4.4's.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub seed002_criteria: bool,
 }
 
 impl Default for GrowthSettings {
@@ -130,6 +139,7 @@ impl Default for GrowthSettings {
             plane_angle_deg: 20.0,
             delta_e: 12.0,
             global_normal: false,
+            seed002_criteria: false,
         }
     }
 }

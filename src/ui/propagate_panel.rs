@@ -1,17 +1,18 @@
 //! The Propagate panel: growth thresholds, the run / pause / cancel buttons, live wave
 //! counts while the worker grows the labels, and afterwards seed 002's Table 2 (points
-//! labelled from the images vs after growing, per class).
+//! labelled from the images vs after growing, per class) and what the run warns about.
 
 use std::time::Duration;
 
 use crate::algo::growing::GrowingParams;
-use crate::algo::propagate::PropagateParams;
+use crate::algo::propagate::{Criteria, PropagateParams};
 use crate::algo::summary::PropagationSummary;
 use crate::model::LabelSet;
 
 use super::jobs::propagation::PropagationJob;
 
-/// The growth settings the user can change (seed 002's three criteria and the radius).
+/// The growth settings the user can change (the criteria's angles, the radius, and seed
+/// 002's criteria for comparison).
 #[derive(Clone, Debug, PartialEq)]
 pub struct GrowthControls {
     /// Search radius in GSDs.
@@ -20,8 +21,10 @@ pub struct GrowthControls {
     pub normal_angle_deg: f32,
     /// Criterion 2, degrees.
     pub plane_angle_deg: f32,
-    /// Criterion 3, CIE76 ΔE.
+    /// Seed 002's colour criterion, CIE76 ΔE (used with `seed002_criteria`).
     pub delta_e: f32,
+    /// Grow by seed 002's three criteria instead of SPEC §4.4's.
+    pub seed002_criteria: bool,
     /// Shortest display time per wave, milliseconds.
     pub wave_ms: u64,
 }
@@ -34,6 +37,7 @@ impl Default for GrowthControls {
             normal_angle_deg: g.max_normal_angle_deg,
             plane_angle_deg: g.max_plane_angle_deg,
             delta_e: g.max_delta_e,
+            seed002_criteria: false,
             wave_ms: 40,
         }
     }
@@ -48,6 +52,9 @@ impl GrowthControls {
         params.growing.max_normal_angle_deg = self.normal_angle_deg;
         params.growing.max_plane_angle_deg = self.plane_angle_deg;
         params.growing.max_delta_e = self.delta_e;
+        if self.seed002_criteria {
+            params.criteria = Criteria::Seed002;
+        }
         params
     }
 
@@ -72,6 +79,8 @@ pub struct PropagatePanel {
     pub summary: Option<PropagationSummary>,
     /// The last failure.
     pub error: Option<String>,
+    /// What the last finished run warned about.
+    pub warnings: Vec<String>,
 }
 
 /// What the user pressed.
@@ -105,7 +114,15 @@ impl PropagatePanel {
             ui.add(egui::Slider::new(&mut c.radius_gsd, 1.0..=20.0).text("radius (× GSD)"));
             ui.add(egui::Slider::new(&mut c.normal_angle_deg, 1.0..=90.0).text("normal angle (°)"));
             ui.add(egui::Slider::new(&mut c.plane_angle_deg, 1.0..=90.0).text("plane angle (°)"));
-            ui.add(egui::Slider::new(&mut c.delta_e, 1.0..=60.0).text("colour ΔE"));
+            ui.checkbox(&mut c.seed002_criteria, "seed 002 criteria (ΔE threshold)")
+                .on_hover_text(
+                    "grow by a colour threshold, without the photos' evidence against a \
+                     class (for comparison; floods low-contrast patches)",
+                );
+            ui.add_enabled(
+                c.seed002_criteria,
+                egui::Slider::new(&mut c.delta_e, 1.0..=60.0).text("colour ΔE"),
+            );
             ui.add(egui::Slider::new(&mut c.wave_ms, 0..=500).text("ms per wave"));
         });
         ui.horizontal(|ui| match &self.job {
@@ -141,6 +158,12 @@ impl PropagatePanel {
         if let Some(error) = &self.error {
             ui.colored_label(egui::Color32::from_rgb(255, 120, 100), error);
         }
+        for warning in &self.warnings {
+            ui.colored_label(
+                egui::Color32::from_rgb(240, 190, 80),
+                format!("Warning: {warning}"),
+            );
+        }
         if let Some(summary) = &self.summary {
             ui.separator();
             ui.label("Points per class (seed 002, Table 2)");
@@ -172,6 +195,7 @@ mod tests {
             normal_angle_deg: 15.0,
             plane_angle_deg: 25.0,
             delta_e: 9.0,
+            seed002_criteria: true,
             wave_ms: 0,
         };
         let p = controls.params(0.004);
@@ -180,6 +204,11 @@ mod tests {
         assert_eq!(p.growing.max_normal_angle_deg, 15.0);
         assert_eq!(p.growing.max_plane_angle_deg, 25.0);
         assert_eq!(p.growing.max_delta_e, 9.0);
+        assert_eq!(p.criteria, Criteria::Seed002);
+        assert_eq!(
+            GrowthControls::default().params(0.004).criteria,
+            Criteria::Robust
+        );
         assert_eq!(GrowthControls::default().radius_gsd, 5.0);
     }
 }

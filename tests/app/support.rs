@@ -29,6 +29,7 @@ pub fn tiny_demo(out: PathBuf) -> DemoParams {
         width: 480,
         height: 360,
         seed: 1,
+        contrast: ashlar::demo::Contrast::Normal,
     }
 }
 

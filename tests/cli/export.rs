@@ -10,7 +10,7 @@ use ashlar::io::mask_png::read_label_png;
 use ashlar::io::project::save_project;
 use ashlar::model::{ImageAnnotation, InstanceImage, LabelImage, LabelSet, Project, SceneSource};
 
-use crate::demo_scene::demo_scene;
+use crate::demo_scene::{demo_scene, run_propagate};
 use crate::support::*;
 
 /// The photos the project annotates.
@@ -41,6 +41,7 @@ fn demo_project(dir: &Scratch) -> (PathBuf, Project) {
             ImageAnnotation {
                 classes,
                 instances: Some(InstanceImage::from_label_image(&instances)),
+                partial: false,
             },
         );
     }
@@ -128,15 +129,7 @@ fn exported_masks_feed_propagate_and_coco_decodes_to_them() {
         assert!(masks.join(format!("instances/{stem}.png")).is_file());
     }
     let cloud = dir.path("projected.ply");
-    let run = ashlar(&[
-        "propagate",
-        demo_scene().to_str().unwrap(),
-        "--masks",
-        masks.to_str().unwrap(),
-        "--out",
-        cloud.to_str().unwrap(),
-        "--no-grow",
-    ]);
+    let run = run_propagate(&masks, &cloud, &["--no-grow"]);
     assert!(run.status.success(), "{}", stderr(&run));
 
     let coco = dir.path("coco.json");

@@ -25,6 +25,7 @@ mod util {
             width: 320,
             height: 240,
             seed,
+            contrast: ashlar::demo::Contrast::Normal,
         }
     }
 

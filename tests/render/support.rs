@@ -44,6 +44,7 @@ pub fn demo() -> &'static Demo {
             width: 320,
             height: 240,
             seed: 1,
+            contrast: ashlar::demo::Contrast::Normal,
         };
         generate(&params, &mut |_| {}).unwrap();
         let overrides = SceneOverrides {

@@ -8,33 +8,54 @@
 //!    `max_normal_angle_deg` (`n_c · n ≥ cos θ`; normals must be consistently oriented);
 //! 2. expansion vector: `v = candidate − member` lies within `max_plane_angle_deg` of the
 //!    class plane, the plane perpendicular to `n` (`|v · n| ≤ sin θ · |v|`);
-//! 3. colour: the CIE76 ΔE*ab between the candidate's colour and the class colour (the
-//!    running mean of its members in CIELAB) is at most the class's threshold (skipped
-//!    when the cloud has no colours). The threshold is `max_delta_e`, raised for textured
-//!    classes to `delta_e_per_spread × σ` (σ = the RMS ΔE of the class's seeds from their
-//!    mean colour, measured once before the first wave), at most `max_textured_delta_e`.
+//! 3. colour, by [`GrowingParams::colour`] (skipped when the cloud has no colours):
+//!    - [`ColourRule::Contrast`] (the default, SPEC §4.4 c): the candidate's colour is
+//!      closer to the seed patch it grows from than to what surrounds that patch — the
+//!      points the photos' evidence blocks and the other classes' trusted seeds
+//!      ([`colour_model`], [`patches`]). Projected labels growth does not trust (a small
+//!      margin over the other votes, or seen only near mask borders) are judged the same
+//!      way first, and reopened when their colour speaks against their class;
+//!    - [`ColourRule::Threshold`] (seed 002's rule): the CIE76 ΔE*ab between the
+//!      candidate's colour and the class colour (the running mean of its members in
+//!      CIELAB) is at most the class's threshold: `max_delta_e`, raised for textured
+//!      classes to `delta_e_per_spread × σ` (σ = the RMS ΔE of the class's seeds from
+//!      their mean colour, measured once before the first wave), at most
+//!      `max_textured_delta_e`.
+//!
+//! Points the photos' evidence blocks ([`GrowingInput::blocked`]: complete photos saw them
+//! as none of the classes) are never grown into. Without colours, growth under
+//! [`ColourRule::Contrast`] only closes gaps `colourless_waves` radii wide: geometry alone
+//! would carry a class over every connected surface.
 //!
 //! # Waves
 //! Growth runs in waves: wave 1 expands from the seeds, wave `w + 1` only from the points
 //! added in wave `w`. Within a wave all candidates are judged against the class state at
-//! the start of the wave; a candidate several classes accept goes to the smallest ΔE,
-//! then the lowest class id (each candidate is judged by one task, so the outcome does not
-//! depend on scheduling). After each wave the class colours and mean normals are
-//! updated and a [`WaveProgress`] is published; the callback may stop the growth.
+//! the start of the wave; a candidate several classes accept goes to the closest colour
+//! (smallest ΔE, or distance to the class model in standard deviations), then the lowest class id (each candidate is
+//! judged by one task, so the outcome does not depend on scheduling). After each wave the
+//! class colours and mean normals are updated and a [`WaveProgress`] is published; the
+//! callback may stop the growth.
 //!
 //! # Defaults
-//! 20° for the normal and 20° for the plane; ΔE 12 (a clearly visible colour difference)
-//! for uniform classes, up to 1.5 σ but at most ΔE 24 for textured ones. Measured on the
-//! demo scene (`BENCHMARKS.md`, "Propagation accuracy"): the two angles change nothing
-//! between 10° and 45° there (its faces are flat and meet at right angles), while the
-//! colour threshold decides the result. A single threshold cannot serve every class:
-//! lichen varies by σ ≈ 15 around its mean, so ΔE 12 stops it after a few waves, while
-//! ΔE ≥ 20 lets stone and vegetation flood the ground (ΔE 20–25 away). Seeds' own spread
-//! sets each class's threshold instead.
-//! A grown point's confidence is `1 − ΔE / threshold` (1 without colours).
+//! 20° for the normal and 20° for the plane: on the demo scenes the two angles change
+//! nothing between 10° and 45° (flat faces meeting at right angles), while the colour
+//! criterion decides the result. No single ΔE threshold serves every class: lichen varies
+//! by σ ≈ 15 around its mean, so ΔE 12 stops it after a few waves, while ΔE ≥ 20 lets
+//! stone and vegetation flood the ground (ΔE 20–25 away), and a low-contrast class (ΔE
+//! 10–12 from its stone) floods under any threshold that lets it grow at all. The
+//! contrast rule needs no threshold tied to a scene's colours: it compares the class
+//! with its own surroundings, measured on the seeds and the photos' evidence of each
+//! project (`BENCHMARKS.md`, "Propagation robustness", across seeds, photo subsets,
+//! perturbed masks and low contrast). Seed 002's threshold stays available for
+//! comparison. A grown point's confidence is `1 − ΔE / threshold` under the threshold
+//! rule and `1 − m / REACH` under the contrast rule, `m` its distance to the class model
+//! in standard deviations (1 without colours).
 
+mod class_colours;
+pub mod colour_model;
 mod gaps;
 mod members;
+mod patches;
 mod settings;
 mod wave;
 
@@ -44,6 +65,7 @@ use rayon::prelude::*;
 
 use super::spatial_index::SpatialIndex;
 use crate::model::{LabelSource, PointLabels};
+use crate::util::bitset::BitSet;
 use crate::util::packed_normal::PackedNormal;
 use crate::util::scatter;
 
@@ -55,6 +77,17 @@ pub enum NormalReference {
     Local,
     /// The class's mean normal (flat classes only).
     Global,
+}
+
+/// How the colour criterion judges a candidate.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ColourRule {
+    /// Closer to the class than to what surrounds it ([`colour_model`], SPEC §4.4 c);
+    /// projected labels growth does not trust are judged the same way first.
+    #[default]
+    Contrast,
+    /// Within a ΔE threshold of the class's running mean colour (seed 002).
+    Threshold,
 }
 
 /// How to grow regions.
@@ -81,6 +114,13 @@ pub struct GrowingParams {
     pub classes: Option<Vec<u16>>,
     /// Stop after this many waves.
     pub max_waves: usize,
+    /// The colour criterion.
+    pub colour: ColourRule,
+    /// Waves growth runs on a cloud without colours under [`ColourRule::Contrast`]: with
+    /// no colour to tell a class from its surroundings, geometry alone would carry a class
+    /// over every connected surface, so growth only closes gaps this many radii wide
+    /// around the labelled points.
+    pub colourless_waves: usize,
 }
 
 impl Default for GrowingParams {
@@ -96,6 +136,8 @@ impl Default for GrowingParams {
             normal_reference: NormalReference::Local,
             classes: None,
             max_waves: 1_000_000,
+            colour: ColourRule::Contrast,
+            colourless_waves: 3,
         }
     }
 }
@@ -149,6 +191,15 @@ pub struct GrowingInput<'a> {
     pub colors: Option<Colors<'a>>,
     /// Points that may be grown into (e.g. statistical-outlier inliers); `None` = all.
     pub eligible: Option<&'a [bool]>,
+    /// Points no class may grow into, by the index's slot (the photos' evidence is
+    /// against every class there; slots beyond the set are not blocked); `None` = none.
+    pub blocked: Option<&'a BitSet>,
+    /// Labelled points growth does not trust, by slot (their projection's margin over the
+    /// other votes was small, or every view saw it near a mask's border): with
+    /// [`ColourRule::Contrast`] each keeps its label unless its colour speaks against its
+    /// class ([`colour_model::ClassColour::contradicts`]), and is grown into like any other
+    /// point otherwise. `None` = every label is trusted.
+    pub weak: Option<&'a BitSet>,
 }
 
 /// Points of one class.
@@ -183,6 +234,15 @@ pub struct GrowingResult {
     pub grown: usize,
     /// Whether the callback stopped the growth.
     pub cancelled: bool,
+    /// Whether growth stopped at `max_waves` with points still to judge (not because the
+    /// criteria stopped it).
+    pub hit_wave_limit: bool,
+    /// Untrusted labels taken back before growth (their colour spoke against their
+    /// class).
+    pub reopened: usize,
+    /// Whether growth ran without colours and so stopped after
+    /// [`GrowingParams::colourless_waves`].
+    pub colourless: bool,
     /// Members per growing class at the end, ascending class id.
     pub class_counts: Vec<ClassCount>,
 }
@@ -233,14 +293,33 @@ pub fn grow_regions(
     }
 
     let mut state = wave::State::new(index, input, &labels.class, params);
+    let reopened = state.take_reopened();
+    for &slot in &reopened {
+        let i = index.original()[slot as usize] as usize;
+        labels.class[i] = 0;
+        labels.source[i] = LabelSource::None;
+        labels.confidence[i] = 0.0;
+    }
+    let colourless = input.colors.is_none() && params.colour == ColourRule::Contrast;
+    let max_waves = if colourless {
+        params.max_waves.min(params.colourless_waves)
+    } else {
+        params.max_waves
+    };
     let mut result = GrowingResult {
         class_counts: state.class_counts(),
+        reopened: reopened.len(),
+        colourless,
         ..GrowingResult::default()
     };
     let (mut added, mut added_points) = (Vec::new(), Vec::new());
-    while result.waves < params.max_waves {
+    loop {
         state.expand(index, params, &mut added);
         if added.is_empty() {
+            break;
+        }
+        if result.waves >= max_waves {
+            result.hit_wave_limit = !colourless;
             break;
         }
         result.waves += 1;

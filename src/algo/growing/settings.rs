@@ -1,7 +1,7 @@
 //! Conversions between the project's [`GrowthSettings`] (what the user chose, without the
 //! scene-dependent GSD) and [`GrowingParams`] (what one growth run takes).
 
-use super::{GrowingParams, NormalReference};
+use super::{ColourRule, GrowingParams, NormalReference};
 use crate::model::GrowthSettings;
 
 impl GrowingParams {
@@ -19,6 +19,11 @@ impl GrowingParams {
             } else {
                 NormalReference::Local
             },
+            colour: if settings.seed002_criteria {
+                ColourRule::Threshold
+            } else {
+                ColourRule::Contrast
+            },
             ..Self::default()
         }
     }
@@ -32,6 +37,7 @@ impl GrowingParams {
             plane_angle_deg: self.max_plane_angle_deg,
             delta_e: self.max_delta_e,
             global_normal: self.normal_reference == NormalReference::Global,
+            seed002_criteria: self.colour == ColourRule::Threshold,
         }
     }
 }
@@ -52,11 +58,13 @@ mod tests {
             plane_angle_deg: 25.0,
             delta_e: 8.0,
             global_normal: true,
+            seed002_criteria: true,
         };
         let params = GrowingParams::from_settings(&settings, 0.004);
         assert_eq!(params.gsd_m, 0.004);
         assert!((params.radius_m() - 0.012).abs() < 1e-6);
         assert_eq!(params.normal_reference, NormalReference::Global);
+        assert_eq!(params.colour, ColourRule::Threshold);
         assert_eq!(params.settings(), settings);
     }
 }

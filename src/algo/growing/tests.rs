@@ -20,6 +20,8 @@ impl Scene {
             normals: Normals::CloudOrder(&self.normals),
             colors: Some(Colors::CloudOrder(&self.colors)),
             eligible: None,
+            blocked: None,
+            weak: None,
         }
     }
 
@@ -58,9 +60,11 @@ fn crease(rng: &mut SplitMix64) -> (Scene, usize) {
     )
 }
 
+/// Seed 002's criteria, which most tests here pin down (the contrast rule has its own).
 fn params() -> GrowingParams {
     GrowingParams {
         gsd_m: 0.005,
+        colour: ColourRule::Threshold,
         ..GrowingParams::default()
     }
 }
@@ -416,6 +420,8 @@ fn ineligible_points_restricted_classes_and_bad_input() {
         normals: Normals::SlotOrder(&[]),
         colors: None,
         eligible: None,
+        blocked: None,
+        weak: None,
     };
     let mut no_labels = PointLabels::unlabeled(0);
     let result = grow_regions(&empty, &none, &mut no_labels, &p, |_| {
@@ -576,6 +582,7 @@ fn waves_match_the_naive_rule() {
             gsd_m: 0.008,
             max_normal_angle_deg: 15.0,
             normal_reference: reference,
+            colour: ColourRule::Threshold,
             ..GrowingParams::default()
         };
         let expected = reference_waves(&scene, &seeds, &p);

@@ -20,9 +20,14 @@ use std::sync::atomic::{AtomicU32, Ordering};
 
 use rayon::prelude::*;
 
+use super::class_colours::{ColourInputs, class_colours};
+use super::colour_model::ClassColour;
 use super::gaps::{box_box_gap2, box_gap2};
 use super::members::{Criteria, Member, Members};
-use super::{ClassCount, Colors, GrowingInput, GrowingParams, NormalReference, Normals};
+use super::patches::{SeedPatches, seed_patches};
+use super::{
+    ClassCount, Colors, ColourRule, GrowingInput, GrowingParams, NormalReference, Normals,
+};
 use crate::algo::color::{Lab, delta_e76_squared, srgb_to_lab};
 use crate::algo::spatial_index::{LevelCells, SpatialIndex};
 use crate::util::bitset::BitSet;
@@ -104,7 +109,6 @@ pub(super) struct State<'a> {
     open_per_cell: Vec<u32>,
     open_per_run: Vec<u32>,
     classes: Vec<ClassState>,
-    class_index: Vec<u16>,
     /// The members that grow the next wave, ascending slot, each with its class (index
     /// into `classes`: the only class lookups growth makes, so no class column is kept per
     /// point), position and own normal, copied once so that the runs around it read them
@@ -127,6 +131,11 @@ pub(super) struct State<'a> {
     judged_in: Vec<AtomicU32>,
     /// Waves expanded so far.
     wave: u32,
+    /// Each growing class's colour criterion with [`ColourRule::Contrast`] and colours
+    /// (`None` inside for a class without seeds); `None` for the threshold rule.
+    colours: Option<Vec<Option<ClassColour>>>,
+    /// Untrusted labelled slots whose colour failed their class, now open to growth.
+    reopened: Vec<u32>,
 }
 
 /// The frontier members of one run in a wave.
@@ -156,6 +165,8 @@ pub(super) struct Joined {
     normal: PackedNormal,
     /// The class it joins.
     pub class: u16,
+    /// The patch of that class it joins (index into the growth state's patches).
+    patch: u16,
     /// `1 − ΔE / threshold` (1 without colours).
     pub confidence: f32,
     /// Its CIELAB colour (zero without colours), for the class's running mean.
@@ -188,22 +199,92 @@ impl<'a> State<'a> {
         class_in_cloud_order: &[u16],
         params: &GrowingParams,
     ) -> Self {
-        // The classes in slot order are needed only to find the open points and the
-        // seeds: they are dropped before the per-point columns growth keeps are made.
-        let (open, classes, class_index, seeds, seed_class) = {
-            let class = index.to_slot_order(class_in_cloud_order);
+        let colors = input.colors.map(|colors| match colors {
+            Colors::CloudOrder(c) => Cow::Owned(index.to_slot_order(c)),
+            Colors::SlotOrder(c) => Cow::Borrowed(c),
+        });
+        let levels = run_level(index, params.radius_m());
+        let (block, block_start) = block_runs(index, &levels);
+        // The classes in slot order are needed only to find the open points, the seeds
+        // and the colour models: they are dropped before the per-point columns growth
+        // keeps are made.
+        let (open, classes, seeds, seed_patch, colours, reopened) = {
+            let mut class = index.to_slot_order(class_in_cloud_order);
             let eligible = input.eligible.map(|e| index.to_slot_order(e));
-            let open = BitSet::from_fn(class.len(), |s| {
-                class[s] == 0 && eligible.as_ref().is_none_or(|e| e[s])
-            });
-            let (classes, class_index) = growing_classes(&class, params);
-            let class_of = |slot: u32| class_index[usize::from(class[slot as usize])];
-            let seeds: Vec<u32> = (0..class.len() as u32)
-                .into_par_iter()
-                .filter(|&slot| class_of(slot) != NOT_GROWING)
+            let (class_states, class_index) = growing_classes(&class, params);
+            let class_of = |slot: usize| class_index[usize::from(class[slot])];
+            let contrast = params.colour == ColourRule::Contrast;
+            // Patches of seeds are what colours are judged against; under the threshold
+            // rule (or without colours) each class is one patch.
+            let patches = match colors.as_deref() {
+                Some(_) if contrast => seed_patches(
+                    index,
+                    &levels,
+                    |run| &block[block_start[run] as usize..block_start[run + 1] as usize],
+                    class_of,
+                    class_states.len(),
+                    NOT_GROWING,
+                ),
+                _ => SeedPatches {
+                    class_of_patch: (0..class_states.len() as u16).collect(),
+                    shared: 0,
+                    seeds: (0..class.len() as u32)
+                        .into_par_iter()
+                        .filter_map(|s| {
+                            let ci = class_of(s as usize);
+                            (ci != NOT_GROWING).then_some((s, ci))
+                        })
+                        .collect(),
+                },
+            };
+            let classes: Vec<ClassState> = patches
+                .class_of_patch
+                .iter()
+                .map(|&ci| class_states[usize::from(ci)].clone())
                 .collect();
-            let seed_class: Vec<u16> = seeds.par_iter().map(|&s| class_of(s)).collect();
-            (open, classes, class_index, seeds, seed_class)
+            let colours = match colors.as_deref() {
+                Some(colors) if contrast => Some(class_colours(
+                    index,
+                    &levels,
+                    &ColourInputs {
+                        class: &class,
+                        colors,
+                        weak: input.weak,
+                        blocked: input.blocked,
+                    },
+                    &patches,
+                )),
+                _ => None,
+            };
+            // Untrusted labels keep their class unless their colour speaks against it.
+            let reopened: Vec<u32> = match (&colours, input.weak, colors.as_deref()) {
+                (Some(models), Some(weak), Some(colors)) => patches
+                    .seeds
+                    .par_iter()
+                    .filter(|&&(s, patch)| {
+                        weak.contains(s as usize)
+                            && models[usize::from(patch)]
+                                .as_ref()
+                                .is_some_and(|m| m.contradicts(srgb_to_lab(colors[s as usize])))
+                    })
+                    .map(|&(s, _)| s)
+                    .collect(),
+                _ => Vec::new(),
+            };
+            for &s in &reopened {
+                class[s as usize] = 0;
+            }
+            let open = BitSet::from_fn(class.len(), |s| {
+                class[s] == 0
+                    && eligible.as_ref().is_none_or(|e| e[s])
+                    && input.blocked.is_none_or(|b| !b.contains(s))
+            });
+            let (seeds, seed_patch): (Vec<u32>, Vec<u16>) = patches
+                .seeds
+                .into_par_iter()
+                .filter(|&(s, _)| class[s as usize] != 0)
+                .unzip();
+            (open, classes, seeds, seed_patch, colours, reopened)
         };
         let normals = match input.normals {
             Normals::CloudOrder(n) => {
@@ -211,10 +292,6 @@ impl<'a> State<'a> {
             }
             Normals::SlotOrder(n) => Cow::Borrowed(n),
         };
-        let colors = input.colors.map(|colors| match colors {
-            Colors::CloudOrder(c) => Cow::Owned(index.to_slot_order(c)),
-            Colors::SlotOrder(c) => Cow::Borrowed(c),
-        });
         let mut state = Self {
             open,
             normals,
@@ -225,18 +302,19 @@ impl<'a> State<'a> {
             wave: 0,
             open_per_run: Vec::new(),
             classes,
-            class_index,
             frontier: Vec::new(),
             groups: Vec::new(),
-            levels: run_level(index, params.radius_m()),
+            levels,
             run_box: Vec::new(),
-            block: Vec::new(),
-            block_start: Vec::new(),
+            block,
+            block_start,
+            colours,
+            reopened,
         };
         let normals = &state.normals;
         state.frontier = seeds
             .par_iter()
-            .zip(seed_class)
+            .zip(seed_patch)
             .map(|(&slot, class)| Member {
                 class,
                 position: index.sorted_positions()[slot as usize],
@@ -258,7 +336,6 @@ impl<'a> State<'a> {
             .into_par_iter()
             .map(|run| index.level_box(levels.cells(run).start, levels.level()))
             .collect();
-        (state.block, state.block_start) = block_runs(index, levels);
         state.group_of_run = vec![NO_GROUP; levels.run_count()];
         state.judged_in = (0..levels.run_count()).map(|_| AtomicU32::new(0)).collect();
         state
@@ -316,15 +393,26 @@ impl<'a> State<'a> {
         }
     }
 
+    /// The untrusted labelled slots whose colour failed their class (once; they are open
+    /// to growth now).
+    pub(super) fn take_reopened(&mut self) -> Vec<u32> {
+        std::mem::take(&mut self.reopened)
+    }
+
     /// Members per growing class.
     pub(super) fn class_counts(&self) -> Vec<ClassCount> {
-        self.classes
-            .iter()
-            .map(|c| ClassCount {
-                class: c.id,
-                points: c.count,
-            })
-            .collect()
+        let mut counts: Vec<ClassCount> = Vec::new();
+        for c in &self.classes {
+            match counts.iter_mut().find(|k| k.class == c.id) {
+                Some(k) => k.points += c.count,
+                None => counts.push(ClassCount {
+                    class: c.id,
+                    points: c.count,
+                }),
+            }
+        }
+        counts.sort_unstable_by_key(|k| k.class);
+        counts
     }
 
     /// Runs one wave from the frontier; `added` becomes the points it adds ([`Joined`]),
@@ -528,28 +616,22 @@ impl<'a> State<'a> {
                 if !accepting.contains(&true) {
                     continue;
                 }
-                // Of the classes that accept it, the closest colour within the class's
-                // threshold wins, then the lowest class id.
+                // Of the classes that accept it, the closest colour that passes the
+                // class's colour criterion wins, then the lowest class id.
                 let lab = self.lab_of(slot);
-                let mut best: Option<(u64, u16)> = None;
+                let mut best: Option<(u64, u16, f32)> = None;
                 for ((class, _), _) in near.runs.iter().zip(&*accepting).filter(|(_, ok)| **ok) {
                     let state = &self.classes[usize::from(*class)];
-                    let de2 = delta_e76_squared(lab, self.mean_lab(state));
+                    let Some((de2, confidence)) = self.colour_passes(state, *class, lab) else {
+                        continue;
+                    };
                     let key = u64::from(de2.to_bits()) << 16 | u64::from(state.id);
-                    if de2 <= state.max_delta_e * state.max_delta_e
-                        && best.is_none_or(|(b, _)| key < b)
-                    {
-                        best = Some((key, *class));
+                    if best.is_none_or(|(b, ..)| key < b) {
+                        best = Some((key, *class, confidence));
                     }
                 }
-                if let Some((key, class)) = best {
+                if let Some((_, class, confidence)) = best {
                     let state = &self.classes[usize::from(class)];
-                    let delta_e = f32::from_bits((key >> 16) as u32).sqrt();
-                    let confidence = if self.colors.is_some() && state.max_delta_e > 0.0 {
-                        (1.0 - delta_e / state.max_delta_e).clamp(0.0, 1.0)
-                    } else {
-                        1.0
-                    };
                     joined.push(Joined {
                         slot: slot as u32,
                         point: index.original()[slot],
@@ -557,6 +639,7 @@ impl<'a> State<'a> {
                         position: q,
                         normal: packed,
                         class: state.id,
+                        patch: class,
                         confidence,
                         lab,
                     });
@@ -565,18 +648,35 @@ impl<'a> State<'a> {
         }
     }
 
+    /// Whether colour `lab` passes class `state` (growing class `class`): `Some((rank,
+    /// confidence))` under the colour rule — the contrast criterion's
+    /// ([`ClassColour::judge`]), or within the class's ΔE threshold of its running mean
+    /// (rank ΔE², confidence `1 − ΔE / threshold`). Always
+    /// passes, with confidence 1, without colours.
+    #[inline]
+    fn colour_passes(&self, state: &ClassState, class: u16, lab: Lab) -> Option<(f32, f32)> {
+        if self.colors.is_none() {
+            return Some((0.0, 1.0));
+        }
+        match &self.colours {
+            Some(models) => models[usize::from(class)].as_ref()?.judge(lab),
+            None => {
+                let de2 = delta_e76_squared(lab, state.mean_lab);
+                (de2 <= state.max_delta_e * state.max_delta_e).then(|| {
+                    let confidence = if state.max_delta_e > 0.0 {
+                        (1.0 - de2.sqrt() / state.max_delta_e).clamp(0.0, 1.0)
+                    } else {
+                        1.0
+                    };
+                    (de2, confidence)
+                })
+            }
+        }
+    }
+
     /// The colour of `slot` (zero without colours, where every ΔE is 0).
     fn lab_of(&self, slot: usize) -> Lab {
         lab_in(self.colors.as_deref(), slot).unwrap_or_default()
-    }
-
-    /// The colour candidates are compared with for `class` (zero without colours).
-    fn mean_lab(&self, class: &ClassState) -> Lab {
-        if self.colors.is_some() {
-            class.mean_lab
-        } else {
-            [0.0; 3]
-        }
     }
 
     /// Makes a wave's points members and the next frontier.
@@ -588,7 +688,7 @@ impl<'a> State<'a> {
             cell,
             position,
             normal,
-            class,
+            patch,
             lab,
             ..
         } in added
@@ -603,7 +703,7 @@ impl<'a> State<'a> {
                 Some(group) if group.run == run => group.add(at, position),
                 _ => self.groups.push(Group::new(run, at, position)),
             }
-            let ci = usize::from(self.class_index[usize::from(class)]);
+            let ci = usize::from(patch);
             let lab = self.colors.is_some().then_some(lab);
             let normal = normal.unpack();
             self.classes[ci].add(lab, normal);

@@ -7,12 +7,17 @@
 //! sparse the points are in pixels: background points cannot "see through" the gaps of a
 //! foreground surface.
 //!
-//! Cells hold the bits of positive `f32` ranges (ordered like the floats). Each worker
+//! Cells hold the bits of positive `f32` ranges (ordered like the floats), with the tilt
+//! of the point that set the front in the lowest bits ([`super::tilt`]). Each worker
 //! splats into a grid of its own with plain writes, and the workers' grids are merged by
 //! [`DepthGrid::merge_min`]: `min` does not care about order, so the result does not
 //! depend on thread scheduling, and no splat pays for an atomic or a shared cache line.
 
 use rayon::prelude::*;
+
+use super::tilt::encode;
+#[cfg(test)]
+use super::tilt::range_of;
 
 /// Largest footprint, in cells per axis, one point may cover (near points).
 const MAX_SPLAT_CELLS: i32 = 16;
@@ -67,20 +72,26 @@ impl DepthGrid {
     }
 
     /// Records projected points (`[u, v, range]` with the pixel inside the image, a NaN
-    /// range for points not in it) with footprints of `footprint_px[i]` pixels: each cell
-    /// a point's footprint square touches keeps the smallest range.
-    pub fn splat(&mut self, points: &[[f32; 3]], footprint_px: &[f32]) {
+    /// range for points not in it) with footprints of `footprint_px[i]` pixels and tilt
+    /// codes `tilt[i]`: each cell a point's footprint square touches keeps the smallest
+    /// range, with its point's tilt.
+    pub fn splat(&mut self, points: &[[f32; 3]], footprint_px: &[f32], tilt: &[u32]) {
         assert_eq!(points.len(), footprint_px.len(), "one footprint per point");
-        for (points, footprint) in points.chunks(LANES).zip(footprint_px.chunks(LANES)) {
+        assert_eq!(points.len(), tilt.len(), "one tilt per point");
+        for ((points, footprint), tilt) in points
+            .chunks(LANES)
+            .zip(footprint_px.chunks(LANES))
+            .zip(tilt.chunks(LANES))
+        {
             // NaN or negative footprints cover the point's own cell only.
             let mut half = [0.0f32; LANES];
             for (h, &f) in half.iter_mut().zip(footprint) {
                 *h = (0.5 * f).max(0.0);
             }
             let spans = self.spans(points, &half);
-            for (&[x0, x1, y0, y1], &[_, _, range]) in spans.iter().zip(points) {
+            for ((&[x0, x1, y0, y1], &[_, _, range]), &code) in spans.iter().zip(points).zip(tilt) {
                 if !range.is_nan() {
-                    self.splat_cells([x0, x1, y0, y1].map(|c| c as usize), range.to_bits());
+                    self.splat_cells([x0, x1, y0, y1].map(|c| c as usize), encode(range, code));
                 }
             }
         }
@@ -154,10 +165,50 @@ impl DepthGrid {
             });
     }
 
-    /// The front range of the cell holding pixel `(u, v)`.
+    /// Pulls every splatted cell's front back to the farthest front among the splatted
+    /// cells of its 3 × 3 block: the erosion that, after the splats' dilation, makes a
+    /// morphological closing. A gap inside a surface, covered by splats from all sides,
+    /// stays covered; the rim the splats spread past a surface's silhouette, covered from
+    /// one side only, goes, so a foreground's splats no longer hide the background beside
+    /// it. Empty cells (no point there) stay empty.
+    pub fn close(&mut self) {
+        let (w, h, stride) = (self.width, self.height, self.stride);
+        let mut across = vec![u32::MAX; stride * h];
+        across
+            .par_chunks_mut(stride)
+            .zip(self.cells.par_chunks(stride))
+            .for_each(|(out, row)| {
+                for (x, cell) in out.iter_mut().enumerate().take(w) {
+                    let lo = x.saturating_sub(1);
+                    let hi = (x + 1).min(w - 1);
+                    *cell = farthest(row[lo..=hi].iter().copied());
+                }
+            });
+        self.cells[..stride * h]
+            .par_chunks_mut(stride)
+            .enumerate()
+            .for_each(|(y, out)| {
+                let lo = y.saturating_sub(1);
+                let hi = (y + 1).min(h - 1);
+                for (x, cell) in out.iter_mut().enumerate().take(w) {
+                    if *cell != u32::MAX {
+                        *cell = farthest((lo..=hi).map(|r| across[r * stride + x]));
+                    }
+                }
+            });
+    }
+
+    /// The front range of the cell holding pixel `(u, v)` (NaN where nothing was
+    /// splatted).
+    #[cfg(test)]
     pub fn front(&self, u: f32, v: f32) -> f32 {
+        range_of(self.front_bits(u, v))
+    }
+
+    /// The cell value (range and tilt, [`super::tilt`]) of the cell holding `(u, v)`.
+    pub fn front_bits(&self, u: f32, v: f32) -> u32 {
         let (x, y) = self.cell_at(u, v);
-        f32::from_bits(self.bits(x, y))
+        self.bits(x, y)
     }
 
     /// The cell `(x, y)` holding pixel `(u, v)`, clamped into the grid (each coordinate
@@ -178,6 +229,12 @@ impl DepthGrid {
     pub fn bits(&self, x: usize, y: usize) -> u32 {
         self.cells[y * self.stride + x]
     }
+}
+
+/// The farthest of splatted cells' values (`u32::MAX`, empty, when all are empty).
+#[inline]
+fn farthest(cells: impl Iterator<Item = u32>) -> u32 {
+    cells.filter(|&c| c != u32::MAX).max().unwrap_or(u32::MAX)
 }
 
 /// Largest cell number [`cells`] lets through: far beyond any grid, below 2²² so that
@@ -238,7 +295,7 @@ mod tests {
 
     /// Splats one point.
     fn splat(grid: &mut DepthGrid, u: f32, v: f32, range: f32, footprint_px: f32) {
-        grid.splat(&[[u, v, range]], &[footprint_px]);
+        grid.splat(&[[u, v, range]], &[footprint_px], &[0]);
     }
 
     #[test]
@@ -292,7 +349,7 @@ mod tests {
                 })
                 .collect();
             let (pixels, footprints): (Vec<[f32; 3]>, Vec<f32>) = points.iter().copied().unzip();
-            grids[block % 2].splat(&pixels, &footprints);
+            grids[block % 2].splat(&pixels, &footprints, &vec![0; pixels.len()]);
             all.extend(points);
         }
         let [mut grid, other] = grids;
@@ -324,6 +381,7 @@ mod tests {
                 if want.is_nan() {
                     assert!(got.is_nan(), "cell {x}, {y}: {got}");
                 } else {
+                    let want = range_of(encode(want, 0));
                     assert_eq!(got.to_bits(), want.to_bits(), "cell {x}, {y}");
                 }
                 touched += usize::from(!want.is_nan());

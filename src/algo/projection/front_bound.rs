@@ -18,6 +18,7 @@
 use rayon::prelude::*;
 
 use super::depth::DepthGrid;
+use super::tilt::{TILT_MASK, encode};
 
 /// Relative margin on the bound, far above the rounding of `range − tolerance` and of
 /// the second pass's `front + tolerance`: a block this close to the front is tested
@@ -97,7 +98,8 @@ impl BlockReach {
         let h = self.half_footprint_px;
         let (x0, y0) = grid.cell_at(self.lo[0] - h, self.lo[1] - h);
         let (x1, y1) = grid.cell_at(self.hi[0] + h, self.hi[1] + h);
-        let bits = self.closest.to_bits();
+        // The smallest value a splat of the closest range can write, whatever its tilt.
+        let bits = encode(self.closest, 0);
         (y0..=y1).all(|y| (x0..=x1).all(|x| grid.bits(x, y) <= bits))
     }
 
@@ -188,7 +190,9 @@ impl<'a> FrontBound<'a> {
                 bits = bits.max(texel);
             }
         }
-        f32::from_bits(bits)
+        // The farthest range a cell value can stand for, whatever its tilt bits (0 where
+        // no cell was splatted).
+        f32::from_bits(if bits == 0 { 0 } else { bits | TILT_MASK })
     }
 
     /// Whether every point of `block` is behind the front (or in no splatted cell):
@@ -222,8 +226,9 @@ mod tests {
                 let range = 1.0 + 40.0 * random();
                 let (x, y) = ((i % cols) as f32, (i / cols) as f32);
                 let c = cell as f32;
-                grid.splat(&[[(x + 0.5) * c, (y + 0.5) * c, range]], &[0.0]);
-                *front = Some(range);
+                grid.splat(&[[(x + 0.5) * c, (y + 0.5) * c, range]], &[0.0], &[0]);
+                // The farthest range the cell's value stands for, tilt bits aside.
+                *front = Some(f32::from_bits(encode(range, TILT_MASK)));
             }
         }
         (grid, fronts)
@@ -268,6 +273,7 @@ mod tests {
             grid.splat(
                 &[[x as f32 * 4.0 + 2.0, 150.0, 10.0 + x as f32 * 0.01]],
                 &[2.0],
+                &[0],
             );
         }
         let bound = FrontBound::of(&grid);
@@ -306,7 +312,7 @@ mod tests {
         for y in 30..40 {
             for x in 20..60 {
                 let (u, v) = (x as f32 * 4.0 + 2.0, y as f32 * 4.0 + 2.0);
-                grid.splat(&[[u, v, 10.0 + (x + y) as f32 * 0.001]], &[0.0]);
+                grid.splat(&[[u, v, 10.0 + (x + y) as f32 * 0.001]], &[0.0], &[0]);
             }
         }
         let cells = |g: &DepthGrid| -> Vec<u32> {
@@ -335,7 +341,7 @@ mod tests {
             let reach = BlockReach::of(&points, &footprints, |_, _| 0.0);
             let mut splatted = DepthGrid::new(400, 300, 4);
             splatted.merge_min(&grid);
-            splatted.splat(&points, &footprints);
+            splatted.splat(&points, &footprints, &vec![0; points.len()]);
             let unchanged = cells(&splatted) == before;
             assert_eq!(
                 reach.splat_changes_nothing(&grid),

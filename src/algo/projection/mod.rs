@@ -16,13 +16,19 @@
 //!    (`splat_plan`); the grids are merged by `min`;
 //! 2. project again (cheaper than keeping 12 bytes per point between the passes), except
 //!    the blocks the merged grid hides whole (`front_bound`, about 70 % of the blocks in
-//!    view on the benchmark's photos). A point is visible when its range (distance to
-//!    the optic centre) is within `tolerance(range)` of its grid cell's front range,
-//!    where the tolerance is `depth_tolerance ×` (footprint + cell size) in metres at
-//!    that range, at least `min_depth_tolerance_m`: points of the front surface differ
-//!    from the front by less than that, points behind it by more. A visible point takes
-//!    the class of the mask pixel it falls on (0 = unlabeled), unless the mask changes
-//!    value within `border_erosion_px` of that pixel (edge bleed).
+//!    view on the benchmark's photos). Before it the merged grid is closed
+//!    (`DepthGrid::close`), so the rim the splats spread past a foreground's silhouette
+//!    hides nothing beside it. A point is visible when its range (distance to the optic
+//!    centre) is within `tolerance` of its grid cell's front range: `depth_tolerance ×`
+//!    the footprint in metres at that range (the cloud's noise and relief), plus
+//!    `slope_tolerance × tan θ ×` (half the footprint plus the cell size), θ the smaller
+//!    of the point's and the front's tilt to the ray ([`tilt`]): a surface seen obliquely
+//!    changes range across a cell and must not hide itself. A visible point takes the
+//!    class of the mask at its exact sub-pixel position, read bilinearly (the class whose
+//!    pixels weigh most among the four around it), unless the mask changes value within
+//!    `border_erosion_px` of that pixel (edge bleed; off by default, as propagation
+//!    weighs points by their distance to the mask's boundary instead,
+//!    [`crate::algo::evidence`]).
 //!
 //! Neither skip changes a result: a block is left out of a grid only when its splat
 //! would lower no cell, and out of pass 2 only when none of its points can pass the
@@ -43,9 +49,12 @@ mod depth;
 mod front_bound;
 pub mod pixel_map;
 mod splat_plan;
+pub mod tilt;
 
 use rayon::prelude::*;
 
+use crate::algo::evidence::boundary::BoundaryDistance;
+use crate::algo::evidence::{BOUNDARY_PX, BackgroundVotes, Sighting, VoteWeights};
 use crate::algo::spatial_index::finite_box;
 use crate::model::{Camera, PointCloud};
 use crate::util::bitset::BitSet;
@@ -54,6 +63,7 @@ use cone::ViewCone;
 use depth::DepthGrid;
 use front_bound::{BlockReach, FrontBound};
 use splat_plan::SplatPlan;
+use tilt::{TILT_MASK, range_of, tan_code, tan_of};
 
 /// A class mask: one class id per pixel, row-major (0 = unlabeled).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -134,10 +144,12 @@ pub struct MappingParams<'a> {
     /// Footprint side as a multiple of the spacing (≥ 1 keeps a surface gap-free; random
     /// sampling leaves holes up to about twice the mean spacing).
     pub splat_scale: f32,
-    /// Depth tolerance in multiples of the footprint plus the cell size, in metres.
+    /// Depth tolerance at normal incidence, in footprints (the cloud's noise and relief).
     pub depth_tolerance: f32,
-    /// Smallest depth tolerance, m.
-    pub min_depth_tolerance_m: f32,
+    /// Depth tolerance added on surfaces seen at θ, in multiples of `tan θ ×` (half the
+    /// footprint plus the cell size): how far in front a splat over the cell may lie on the
+    /// same surface ([`tilt`]).
+    pub slope_tolerance: f32,
     /// Depth-grid cell in pixels; `None` uses the median point footprint.
     pub grid_cell_px: Option<u32>,
     /// Points whose mask pixel has a different value within this many pixels stay
@@ -151,7 +163,7 @@ impl Default for MappingParams<'_> {
             spacing: Spacing::Uniform(0.01),
             splat_scale: 2.0,
             depth_tolerance: 1.0,
-            min_depth_tolerance_m: 0.005,
+            slope_tolerance: 1.0,
             grid_cell_px: None,
             border_erosion_px: 0,
         }
@@ -163,12 +175,29 @@ impl Default for MappingParams<'_> {
 pub struct Observation {
     /// Point index in the cloud.
     pub point: u32,
+    /// Its row in the mapped points (where its background votes are summed).
+    pub row: u32,
     /// Class read from the mask (never 0).
     pub class: u16,
     /// `|normal · ray|`, 1 when the cloud has no normals.
     pub view_cos: f32,
-    /// Image resolution on the surface, pixels per metre (`focal_px / range`).
+    /// Image resolution on the surface, pixels per unit length (`focal_px / range`).
     pub pixels_per_m: f32,
+    /// Pixels from the pixel to the nearest change of mask value, capped
+    /// ([`crate::algo::evidence::boundary`]).
+    pub boundary_px: u8,
+}
+
+/// A complete mask's votes against every class on its unlabeled pixels: where they are
+/// summed, how they weigh, and the mask's confidence.
+#[derive(Debug)]
+pub struct BackgroundInput<'a> {
+    /// The sums, one per row of the mapped points.
+    pub votes: &'a mut BackgroundVotes,
+    /// How a vote weighs.
+    pub weights: VoteWeights,
+    /// The mask's confidence in [0, 1].
+    pub confidence: f32,
 }
 
 /// What one image sees and labels.
@@ -233,16 +262,19 @@ pub fn map_image(
     mask: &ClassMask,
     params: &MappingParams<'_>,
 ) -> Result<MappingResult, MappingError> {
-    map_points(&MappingPoints::of_cloud(cloud), camera, mask, params)
+    map_points(&MappingPoints::of_cloud(cloud), camera, mask, params, None)
 }
 
 /// Projects `mask` (taken by `camera`) onto `points` in their row order; the result
-/// names points by cloud index.
+/// names points by cloud index. With `background`, the mask is complete: each visible
+/// point on an unlabeled pixel adds its vote against every class to the point's row there
+/// (see [`crate::algo::evidence`]).
 pub fn map_points(
     points: &MappingPoints<'_>,
     camera: &Camera,
     mask: &ClassMask,
     params: &MappingParams<'_>,
+    background: Option<BackgroundInput<'_>>,
 ) -> Result<MappingResult, MappingError> {
     if mask.width == 0
         || mask.height == 0
@@ -256,22 +288,43 @@ pub fn map_points(
     }
     let visibility = ImageVisibility::new(points, camera, params)?;
     let labeller = MaskReader::new(mask, camera, params.border_erosion_px);
-    let parts = visibility.par_visit(
-        || (Vec::new(), Vec::new()),
-        |(visible, observations): &mut (Vec<u32>, Vec<Observation>), seen| {
-            let point = points.id(seen.row);
-            visible.push(point);
-            let class = labeller.class_at(seen.u, seen.v);
-            if class != 0 {
-                observations.push(Observation {
-                    point,
-                    class,
-                    view_cos: visibility.view.view_cos(points, seen.row, seen.range),
-                    pixels_per_m: visibility.view.focal_px / seen.range,
-                });
-            }
-        },
-    );
+    let focal_px = visibility.view.focal_px;
+    let (sums, against) = match background {
+        Some(b) => (Some(b.votes.sums_mut()), Some((b.weights, b.confidence))),
+        None => (None, None),
+    };
+    let observe = |(visible, observations): &mut (Vec<u32>, Vec<Observation>),
+                   background_sum: Option<&mut u16>,
+                   seen: VisiblePoint| {
+        let point = points.id(seen.row);
+        visible.push(point);
+        let (class, boundary_px) = labeller.class_at(seen.u, seen.v);
+        if class != 0 {
+            observations.push(Observation {
+                point,
+                row: seen.row as u32,
+                class,
+                view_cos: seen.view_cos,
+                pixels_per_m: focal_px / seen.range,
+                boundary_px,
+            });
+        } else if let (Some(sum), Some((weights, confidence))) = (background_sum, against) {
+            let weight = weights.weight(&Sighting {
+                confidence,
+                view_cos: seen.view_cos,
+                pixels_per_m: focal_px / seen.range,
+                boundary_px,
+            });
+            BackgroundVotes::add(sum, weight);
+        }
+    };
+    let init = || (Vec::new(), Vec::new());
+    let parts = match sums {
+        Some(sums) => {
+            visibility.par_visit_with(sums, init, |acc, sum, seen| observe(acc, Some(sum), seen))
+        }
+        None => visibility.par_visit(init, |acc, seen| observe(acc, None, seen)),
+    };
     let count = points.positions.len();
     let mut result = MappingResult {
         visible: BitSet::new(count),
@@ -303,6 +356,8 @@ pub struct VisiblePoint {
     pub v: f32,
     /// Its distance from the optic centre, local units.
     pub range: f32,
+    /// `|cos θ|` between its normal and the viewing ray (1 without normals).
+    pub view_cos: f32,
 }
 
 /// One image's depth test over a set of points: the splatted depth grid (pass 1) and what
@@ -354,7 +409,6 @@ impl<'p> ImageVisibility<'p> {
             "bounds of these points"
         );
         let cell_m_per_m = cell_px as f32 / view.focal_px;
-        let tolerance = |row: usize, range: f32| tolerance_m(params, cell_m_per_m, row, range);
 
         // Each worker splats into a grid of its own (no atomics, no shared cache lines)
         // the blocks of one strip of the image, nearest first (`SplatPlan`), and leaves
@@ -374,19 +428,28 @@ impl<'p> ImageVisibility<'p> {
             let mut reaches = Vec::with_capacity(strip.len());
             let mut out = [[0.0f32; 3]; CULL_BLOCK];
             let mut footprint_px = [0.0f32; CULL_BLOCK];
+            let mut tilt = [0u32; CULL_BLOCK];
             for &block in strip {
                 let base = block * CULL_BLOCK;
                 let positions = &points.positions[base..(base + CULL_BLOCK).min(count)];
                 let out = &mut out[..positions.len()];
                 view.projector.project_local_f32_into(positions, out);
                 let footprint_px = &mut footprint_px[..out.len()];
-                for (j, (f, &[_, _, range])) in footprint_px.iter_mut().zip(&*out).enumerate() {
-                    *f = view.focal_px * footprint_m(params, base + j) / range;
+                let tilt = &mut tilt[..out.len()];
+                for (j, &[_, _, range]) in out.iter().enumerate() {
+                    footprint_px[j] = view.focal_px * footprint_m(params, base + j) / range;
+                    tilt[j] = if range.is_nan() {
+                        0
+                    } else {
+                        tan_code(view.view_cos(points, base + j, range))
+                    };
                 }
-                let reach =
-                    BlockReach::of(out, footprint_px, |j, range| tolerance(base + j, range));
+                // A point's own tilt bounds its tolerance: the reach stays an upper bound.
+                let reach = BlockReach::of(out, footprint_px, |j, range| {
+                    tolerance_m(params, cell_m_per_m, base + j, range, tan_of(tilt[j]))
+                });
                 if !reach.splat_changes_nothing(&grid) {
-                    grid.splat(out, footprint_px);
+                    grid.splat(out, footprint_px, tilt);
                 }
                 reaches.push((block, reach));
             }
@@ -405,7 +468,8 @@ impl<'p> ImageVisibility<'p> {
                 Some(grid) => grid.merge_min(&other),
             }
         }
-        let grid = grid.expect("at least one worker");
+        let mut grid = grid.expect("at least one worker");
+        grid.close();
         Ok(Self {
             points,
             view,
@@ -418,6 +482,18 @@ impl<'p> ImageVisibility<'p> {
         })
     }
 
+    /// The front range at pixel `(u, v)` and the tangent of its surface's tilt, `None`
+    /// where nothing was splatted (for diagnostics: why a point failed the depth test).
+    pub fn front_at(&self, u: f32, v: f32) -> Option<(f32, f32)> {
+        let bits = self.grid.front_bits(u, v);
+        (bits != u32::MAX).then(|| (range_of(bits), tan_of(bits & TILT_MASK)))
+    }
+
+    /// The depth tolerance of row `row` at `range` on a surface seen at `tan θ`.
+    pub fn tolerance_of(&self, row: usize, range: f32, tan: f32) -> f32 {
+        tolerance_m(&self.params, self.cell_m_per_m, row, range, tan)
+    }
+
     /// Visits every visible point (pass 2) in parallel: each task folds the points of
     /// one chunk of rows, in row order, into an accumulator from `init`; the accumulators
     /// come back in row order. Blocks with no point in the image or all behind the front
@@ -427,12 +503,30 @@ impl<'p> ImageVisibility<'p> {
         init: impl Fn() -> T + Sync,
         visit: impl Fn(&mut T, VisiblePoint) + Sync,
     ) -> Vec<T> {
+        let mut none = vec![(); self.points.positions.len()];
+        self.par_visit_with(&mut none, init, |acc, _, p| visit(acc, p))
+    }
+
+    /// [`Self::par_visit`] that also hands `visit` the entry of `per_row` (one per row of
+    /// the points) for the visible point's row, to write without sharing.
+    pub fn par_visit_with<T: Send, O: Send>(
+        &self,
+        per_row: &mut [O],
+        init: impl Fn() -> T + Sync,
+        visit: impl Fn(&mut T, &mut O, VisiblePoint) + Sync,
+    ) -> Vec<T> {
+        assert_eq!(
+            per_row.len(),
+            self.points.positions.len(),
+            "one entry per row"
+        );
         let front_bound = FrontBound::of(&self.grid);
         self.points
             .positions
             .par_chunks(CHUNK)
+            .zip(per_row.par_chunks_mut(CHUNK))
             .enumerate()
-            .map(|(chunk, positions)| {
+            .map(|(chunk, (positions, per_row))| {
                 let mut acc = init();
                 let mut out = [[0.0f32; 3]; CULL_BLOCK];
                 for (block, positions) in positions.chunks(CULL_BLOCK).enumerate() {
@@ -448,13 +542,24 @@ impl<'p> ImageVisibility<'p> {
                             continue;
                         }
                         let row = base + j;
-                        let front = self.grid.front(u, v)
-                            + tolerance_m(&self.params, self.cell_m_per_m, row, range);
+                        let front = self.grid.front_bits(u, v);
+                        let view_cos = self.view.view_cos(self.points, row, range);
+                        let own = tan_code(view_cos);
+                        let tan = tan_of(own.min(front & TILT_MASK));
+                        let reach = range_of(front)
+                            + tolerance_m(&self.params, self.cell_m_per_m, row, range, tan);
                         // A NaN front is a cell no splat reached.
-                        if front.is_nan() || range > front {
+                        if reach.is_nan() || range > reach {
                             continue;
                         }
-                        visit(&mut acc, VisiblePoint { row, u, v, range });
+                        let seen = VisiblePoint {
+                            row,
+                            u,
+                            v,
+                            range,
+                            view_cos,
+                        };
+                        visit(&mut acc, &mut per_row[row - chunk * CHUNK], seen);
                     }
                 }
                 acc
@@ -472,11 +577,13 @@ fn footprint_m(params: &MappingParams, row: usize) -> f32 {
     params.splat_scale.max(0.0) * spacing.max(0.0)
 }
 
-/// The depth tolerance of row `row` at `range`: `depth_tolerance ×` (footprint + the
-/// depth cell's size at that range), at least `min_depth_tolerance_m`.
-fn tolerance_m(params: &MappingParams, cell_m_per_m: f32, row: usize, range: f32) -> f32 {
+/// The depth tolerance of row `row` at `range` on a surface seen at `tan θ`:
+/// `depth_tolerance × footprint + slope_tolerance × tan θ × (footprint / 2 + cell)`, the
+/// cell's size taken at that range.
+fn tolerance_m(params: &MappingParams, cell_m_per_m: f32, row: usize, range: f32, tan: f32) -> f32 {
+    let footprint = footprint_m(params, row);
     let cell_m = cell_m_per_m * range;
-    (params.depth_tolerance * (footprint_m(params, row) + cell_m)).max(params.min_depth_tolerance_m)
+    params.depth_tolerance * footprint + params.slope_tolerance * tan * (0.5 * footprint + cell_m)
 }
 
 /// The camera moved into the cloud's local frame.
@@ -545,42 +652,91 @@ fn median_footprint(
 struct MaskReader<'a> {
     mask: &'a ClassMask<'a>,
     scale: [f32; 2],
-    disk: Vec<(i32, i32)>,
+    boundary: BoundaryDistance,
+    erosion_px: u32,
 }
 
 impl<'a> MaskReader<'a> {
     fn new(mask: &'a ClassMask<'a>, camera: &Camera, erosion_px: u32) -> Self {
-        let e = erosion_px.min(64) as i32;
-        let disk = (-e..=e)
-            .flat_map(|dy| (-e..=e).map(move |dx| (dx, dy)))
-            .filter(|&(dx, dy)| (dx, dy) != (0, 0) && dx * dx + dy * dy <= e * e)
-            .collect();
         Self {
             mask,
             scale: [
                 mask.width as f32 / camera.width as f32,
                 mask.height as f32 / camera.height as f32,
             ],
-            disk,
+            boundary: BoundaryDistance::of(
+                mask.width,
+                mask.height,
+                mask.pixels,
+                erosion_px.clamp(u32::from(BOUNDARY_PX), 64) as u8,
+            ),
+            erosion_px,
         }
     }
 
-    /// The class under image pixel `(u, v)`, 0 when eroded away.
-    fn class_at(&self, u: f32, v: f32) -> u16 {
+    /// The class at image position `(u, v)` and the pixel's distance from the nearest
+    /// change of mask value. Where the four mask pixels around `(u, v)` disagree (a class
+    /// boundary passes within a pixel), the class with the largest bilinear weight at
+    /// `(u, v)` wins, ties going to the pixel `(u, v)` lies in: the boundary is placed
+    /// between pixel centres, not on pixel edges. With erosion, classes closer than
+    /// `erosion_px` to a change of value read as 0.
+    fn class_at(&self, u: f32, v: f32) -> (u16, u8) {
         let (w, h) = (self.mask.width as i32, self.mask.height as i32);
-        let x = ((u * self.scale[0]) as i32).clamp(0, w - 1);
-        let y = ((v * self.scale[1]) as i32).clamp(0, h - 1);
-        let class = self.mask.pixels[(y * w + x) as usize];
-        if class == 0 {
-            return 0;
+        let (mu, mv) = (u * self.scale[0], v * self.scale[1]);
+        let x = (mu as i32).clamp(0, w - 1);
+        let y = (mv as i32).clamp(0, h - 1);
+        let class = self.bilinear_class(mu, mv, x, y);
+        let distance = self.boundary.at(x as usize, y as usize);
+        let boundary_px = distance.min(BOUNDARY_PX);
+        if class != 0 && u32::from(distance) < self.erosion_px {
+            return (0, boundary_px);
         }
-        let differs = self.disk.iter().any(|&(dx, dy)| {
-            let (nx, ny) = (x + dx, y + dy);
-            (0..w).contains(&nx)
-                && (0..h).contains(&ny)
-                && self.mask.pixels[(ny * w + nx) as usize] != class
-        });
-        if differs { 0 } else { class }
+        (class, boundary_px)
+    }
+
+    /// The class of largest bilinear weight at mask position `(mu, mv)`, whose pixel is
+    /// `(x, y)` (see [`Self::class_at`]).
+    #[inline]
+    fn bilinear_class(&self, mu: f32, mv: f32, x: i32, y: i32) -> u16 {
+        let (w, h) = (self.mask.width as i32, self.mask.height as i32);
+        let at =
+            |x: i32, y: i32| self.mask.pixels[(y.clamp(0, h - 1) * w + x.clamp(0, w - 1)) as usize];
+        let own = at(x, y);
+        // The pixel centres around (mu, mv): (x0 + ½, y0 + ½) … (x0 + 1½, y0 + 1½).
+        let (gx, gy) = (mu - 0.5, mv - 0.5);
+        let (x0, y0) = (gx.floor() as i32, gy.floor() as i32);
+        let corners = [
+            at(x0, y0),
+            at(x0 + 1, y0),
+            at(x0, y0 + 1),
+            at(x0 + 1, y0 + 1),
+        ];
+        if corners.iter().all(|&c| c == own) {
+            return own;
+        }
+        let (fx, fy) = (gx - x0 as f32, gy - y0 as f32);
+        let weights = [
+            (1.0 - fx) * (1.0 - fy),
+            fx * (1.0 - fy),
+            (1.0 - fx) * fy,
+            fx * fy,
+        ];
+        let weight_of = |class: u16| -> f32 {
+            corners
+                .iter()
+                .zip(weights)
+                .filter(|(c, _)| **c == class)
+                .map(|(_, w)| w)
+                .sum()
+        };
+        let mut best = (own, weight_of(own));
+        for &c in &corners {
+            let weight = weight_of(c);
+            if weight > best.1 {
+                best = (c, weight);
+            }
+        }
+        best.0
     }
 }
 

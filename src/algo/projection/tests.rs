@@ -82,12 +82,17 @@ fn sparse_front_wall_hides_the_back_wall_through_its_gaps() {
         spacing: Spacing::PerPoint(&spacing_by_slot),
         ..params.clone()
     };
-    let in_slot_order = map_points(&by_slot, &camera, &mask, &slot_params).unwrap();
+    let in_slot_order = map_points(&by_slot, &camera, &mask, &slot_params, None).unwrap();
     assert_eq!(in_slot_order.visible, result.visible);
     assert_eq!(in_slot_order.visible_count, result.visible_count);
+    // The same observations, each naming its own row in each order.
     let mut observations = in_slot_order.observations.clone();
     observations.sort_by_key(|o| o.point);
-    assert_eq!(observations, result.observations);
+    for (a, b) in observations.iter().zip(&result.observations) {
+        assert_eq!(index.original()[a.row as usize], a.point);
+        assert_eq!(Observation { row: b.row, ..*a }, *b);
+    }
+    assert_eq!(observations.len(), result.observations.len());
 
     // The front wall spans pixels 300..700 (x/z·f + 500 with |x| ≤ 1, z = 5).
     let (mut front_seen, mut hidden_leaks, mut hidden, mut open_seen, mut open) = (0, 0, 0, 0, 0);
@@ -141,6 +146,80 @@ fn sparse_front_wall_hides_the_back_wall_through_its_gaps() {
     assert!(
         leaks > hidden / 4,
         "control did not leak: {leaks} of {hidden}"
+    );
+}
+
+/// A wall seen at 80° from its normal changes range by 5.7 times the lateral step: it must
+/// not hide itself, while a frontal panel in front of it still hides what lies behind.
+#[test]
+fn oblique_surfaces_do_not_hide_themselves_and_stay_hidden_behind_occluders() {
+    let mut rng = SplitMix64::new(12);
+    let (sin, cos) = 80f32.to_radians().sin_cos();
+    let wall: Vec<[f32; 3]> = centered_plane(0.6, 0.0, 0.01, &mut rng)
+        .into_iter()
+        .map(|p| [p[0] * cos, p[1], 5.0 + p[0] * sin])
+        .collect();
+    let panel = centered_plane(0.1, 3.0, 0.01, &mut rng);
+    let wall_len = wall.len();
+    let origin = Vector3::new(512_345.0, 4_401_234.0, 321.0);
+    let mut cloud = cloud_at(origin, [wall, panel].concat());
+    let normals: Vec<[f32; 3]> = (0..cloud.len())
+        .map(|i| {
+            if i < wall_len {
+                [sin, 0.0, -cos]
+            } else {
+                [0.0, 0.0, -1.0]
+            }
+        })
+        .collect();
+    cloud.normals = Some(normals);
+    let camera = pinhole_at(origin, 1000, 1000.0);
+    let pixels = vec![2u16; 1000 * 1000];
+    let mask = square_mask(&pixels);
+    let index = SpatialIndex::build(&cloud.positions, &IndexParams::default());
+    let spacing = index.to_cloud_order(&index.local_spacing_by_slot(4));
+    let params = MappingParams {
+        spacing: Spacing::PerPoint(&spacing),
+        ..MappingParams::default()
+    };
+    let result = map_image(&cloud, &camera, &mask, &params).unwrap();
+    // The panel spans pixels 467..533 (|x|, |y| ≤ 0.1 at z = 3).
+    let pixel = |p: [f32; 3]| (p[0] / p[2] * 1000.0 + 500.0, p[1] / p[2] * 1000.0 + 500.0);
+    let behind = |p: [f32; 3], m: f32| {
+        let (u, v) = pixel(p);
+        (467.0 + m..533.0 - m).contains(&u) && (467.0 + m..533.0 - m).contains(&v)
+    };
+    let (mut open, mut open_seen, mut hidden, mut leaks) = (0, 0, 0, 0);
+    for i in 0..wall_len {
+        let p = cloud.positions[i];
+        if behind(p, 4.0) {
+            hidden += 1;
+            leaks += usize::from(result.is_visible(i));
+        } else if !behind(p, -8.0) {
+            open += 1;
+            open_seen += usize::from(result.is_visible(i));
+        }
+    }
+    println!("{open_seen} of {open} open wall points seen, {leaks} of {hidden} hidden");
+    assert!(hidden > 200 && open > 5_000, "{hidden} hidden, {open} open");
+    assert_eq!(leaks, 0, "wall points seen through the panel");
+    assert!(
+        open_seen * 100 >= open * 99,
+        "{open_seen} of {open} open wall points seen"
+    );
+    // Control: without the slope term, the oblique wall hides much of itself.
+    let flat = MappingParams {
+        slope_tolerance: 0.0,
+        ..params
+    };
+    let without = map_image(&cloud, &camera, &mask, &flat).unwrap();
+    let seen_without = (0..wall_len)
+        .filter(|&i| !behind(cloud.positions[i], -8.0) && without.is_visible(i))
+        .count();
+    println!("without the slope term: {seen_without} seen");
+    assert!(
+        seen_without * 100 <= open * 90,
+        "control saw {seen_without} of {open}"
     );
 }
 
@@ -233,7 +312,8 @@ fn labels_follow_the_distorted_projection_of_camera() {
             assert_eq!(
                 got.map(|o| o.class),
                 Some(expected),
-                "point {i} at ({u:.1}, {v:.1})"
+                "point {i} at ({u:.1}, {v:.1}), visible {}",
+                result.is_visible(i)
             );
             checked += 1;
         }
@@ -421,32 +501,34 @@ fn skipping_blocks_gives_the_plain_rule_s_result() {
         spacing: Spacing::PerPoint(&spacing),
         ..MappingParams::default()
     };
-    let result = map_points(&points, &camera, &mask, &params).unwrap();
+    let result = map_points(&points, &camera, &mask, &params, None).unwrap();
 
-    // The rule, point by point (module doc): splat each point's footprint, then a point is
-    // visible when its range is within the tolerance of its cell's front.
+    // The rule, point by point (module doc): splat each point's footprint, close the grid,
+    // then a point is visible when its range is within the tolerance of its cell's front.
     let view = LocalView::new(&origin, &camera);
     let cell_px = result.grid_cell_px;
     let mut grid = depth::DepthGrid::new(1000, 1000, cell_px);
     let footprint_m = |row: usize| params.splat_scale * spacing[row];
     let projected: Vec<Option<[f32; 3]>> =
         points.positions.iter().map(|&p| view.project(p)).collect();
+    // Without normals every point is taken as seen head-on: tilt code 0, and the
+    // tolerance is the footprint's share alone.
     for (row, pixel) in projected.iter().enumerate() {
         if let Some([u, v, range]) = *pixel {
             grid.splat(
                 &[[u, v, range]],
                 &[view.focal_px * footprint_m(row) / range],
+                &[0],
             );
         }
     }
+    grid.close();
     let visible: Vec<bool> = projected
         .iter()
         .enumerate()
         .map(|(row, pixel)| {
             pixel.is_some_and(|[u, v, range]| {
-                let cell_m = cell_px as f32 / view.focal_px * range;
-                let tolerance = (params.depth_tolerance * (footprint_m(row) + cell_m))
-                    .max(params.min_depth_tolerance_m);
+                let tolerance = params.depth_tolerance * footprint_m(row);
                 range <= grid.front(u, v) + tolerance
             })
         })

@@ -22,6 +22,7 @@
 //! surfaces (occupancy ∝ cell area). It only affects speed, never results.
 
 mod cell_table;
+mod isolated;
 mod levels;
 mod morton;
 mod permute;

@@ -110,6 +110,11 @@ impl SpatialIndex {
         self.cell_start[id] as usize..self.cell_start[id + 1] as usize
     }
 
+    /// The fine cell holding `slot`.
+    pub(crate) fn cell_of_slot(&self, slot: usize) -> usize {
+        self.cell_start.partition_point(|&s| s as usize <= slot) - 1
+    }
+
     /// The slots of the consecutive fine cells `cells`.
     pub(crate) fn slots_of_cells(&self, cells: Range<usize>) -> Range<usize> {
         self.cell_start[cells.start] as usize..self.cell_start[cells.end] as usize

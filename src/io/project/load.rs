@@ -124,7 +124,11 @@ fn read_image(
             Some(image)
         }
     };
-    Ok(ImageAnnotation { classes, instances })
+    Ok(ImageAnnotation {
+        classes,
+        instances,
+        partial: entry.partial,
+    })
 }
 
 /// A mask must have the size the manifest records.

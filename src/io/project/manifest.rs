@@ -89,6 +89,9 @@ pub struct ImageEntry {
     /// The instance mask, relative to the project folder.
     #[serde(default)]
     pub instances: Option<String>,
+    /// Whether the photo is annotated only in part (absent = completely).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub partial: bool,
 }
 
 /// The point label file.

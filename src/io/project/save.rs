@@ -115,6 +115,7 @@ fn write_image(
         height: classes.height,
         classes: classes_rel,
         instances,
+        partial: annotation.partial,
     })
 }
 

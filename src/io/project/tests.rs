@@ -33,6 +33,8 @@ fn sample(scene: &Path) -> Project {
     let mut wide = InstanceImage::empty(5, 5);
     wide.values[0] = 100_000;
     b.instances = Some(wide);
+    // Annotated in part: its unlabeled pixels say nothing (a saved flag propagation reads).
+    b.partial = true;
     project.image_annotations.insert("IMG_0001".into(), a);
     project.image_annotations.insert("IMG 0002".into(), b);
     project.point_labels = Some(PointLabels {
@@ -72,6 +74,11 @@ fn save_then_load_gives_the_same_project() {
     let manifest = std::fs::read_to_string(path.join("project.json")).unwrap();
     assert!(
         manifest.contains("\"path\": \"../../scenes/demo\""),
+        "{manifest}"
+    );
+    assert_eq!(
+        manifest.matches("\"partial\": true").count(),
+        1,
         "{manifest}"
     );
     // Saving again replaces the folder and leaves no temporary siblings.

@@ -13,10 +13,10 @@ use std::sync::mpsc::{Receiver, channel};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
-use crate::algo::propagate::{MaskedImage, PropagateParams, PropagateReport, propagate};
+use crate::algo::propagate::{PropagateParams, PropagateReport, propagate};
 use crate::model::{PointLabels, Scene};
 
-use crate::ui::state::document::ImageAnnotation;
+use crate::ui::state::document::{ImageAnnotation, masked_images};
 
 /// Pause and cancel switches shared with the worker.
 #[derive(Debug, Default)]
@@ -134,20 +134,7 @@ fn run(
     };
     let mut cloud = cloud.clone();
     cloud.labels = input.seed.clone();
-    let images: Vec<MaskedImage<'_>> = input
-        .annotations
-        .iter()
-        .zip(&input.scene.images)
-        .filter_map(|(a, image)| {
-            let a = a.as_ref().filter(|a| a.is_labeled())?;
-            Some(MaskedImage {
-                camera: &image.camera,
-                classes: &a.classes,
-                instances: a.instances.as_ref(),
-                confidence: 1.0,
-            })
-        })
-        .collect();
+    let images = masked_images(&input.annotations, &input.scene);
     if images.is_empty() {
         return Err("no photo is labelled yet: accept a mask first".into());
     }

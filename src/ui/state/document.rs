@@ -17,6 +17,9 @@ pub struct ImageAnnotation {
     pub classes: LabelImage,
     /// Instance id per pixel (0 = none), once an object class was accepted.
     pub instances: Option<LabelImage>,
+    /// Whether the photo is annotated only in part (its unlabeled pixels do not vote
+    /// against the classes).
+    pub partial: bool,
 }
 
 impl ImageAnnotation {
@@ -25,6 +28,7 @@ impl ImageAnnotation {
         Self {
             classes: LabelImage::empty(width, height),
             instances: None,
+            partial: false,
         }
     }
 
@@ -115,6 +119,34 @@ impl Document {
         edit
     }
 
+    /// Marks photo `image` as annotated in part or completely; nothing happens to a
+    /// photo without annotations (there is nothing for the flag to qualify).
+    pub fn set_partial(&mut self, image: usize, partial: bool) -> Edit {
+        let mut edit = Edit {
+            label: if partial {
+                "mark partly annotated".to_owned()
+            } else {
+                "mark completely annotated".to_owned()
+            },
+            ..Edit::default()
+        };
+        if let Some(Some(annotation)) = self.annotations.get_mut(image)
+            && annotation.partial != partial
+        {
+            annotation.partial = partial;
+            edit.partial = Some((image, partial));
+        }
+        edit
+    }
+
+    /// Whether photo `image` is marked as annotated in part.
+    pub fn is_partial(&self, image: usize) -> bool {
+        self.annotations
+            .get(image)
+            .and_then(Option::as_ref)
+            .is_some_and(|a| a.partial)
+    }
+
     /// Replaces the point labels (a finished propagation) and returns the change.
     pub fn set_point_labels(&mut self, labels: PointLabels, label: &str) -> Edit {
         let points = PointEdit::between(&self.point_labels, &labels);
@@ -159,15 +191,6 @@ impl Document {
             .is_some_and(ImageAnnotation::is_labeled)
     }
 
-    /// The labelled photos, for propagation.
-    pub fn masked_images<'a>(&'a self, scene: &'a Scene) -> Vec<MaskedImage<'a>> {
-        let labelled = self.annotations.iter().enumerate().filter_map(|(i, a)| {
-            let a = a.as_ref().filter(|a| a.is_labeled())?;
-            Some((i, &a.classes, a.instances.as_ref()))
-        });
-        MaskedImage::of_scene(scene, labelled)
-    }
-
     /// The labels propagation starts from: hand-set points kept, everything else cleared.
     pub fn propagation_seed(&self) -> PointLabels {
         let mut seed = PointLabels::unlabeled(self.point_labels.class.len());
@@ -181,6 +204,27 @@ impl Document {
         }
         seed
     }
+}
+
+/// The labelled photos among `annotations` (one per photo of `scene`), for propagation.
+pub fn masked_images<'a>(
+    annotations: &'a [Option<ImageAnnotation>],
+    scene: &'a Scene,
+) -> Vec<MaskedImage<'a>> {
+    let labelled = annotations.iter().enumerate().filter_map(|(i, a)| {
+        let a = a.as_ref().filter(|a| a.is_labeled())?;
+        Some((i, &a.classes, a.instances.as_ref()))
+    });
+    let mut images = MaskedImage::of_scene(scene, labelled);
+    let partial = annotations
+        .iter()
+        .flatten()
+        .filter(|a| a.is_labeled())
+        .map(|a| a.partial);
+    for (image, partial) in images.iter_mut().zip(partial) {
+        image.partial = partial;
+    }
+    images
 }
 
 #[cfg(test)]
@@ -215,6 +259,27 @@ mod tests {
         undo.redo(&mut doc);
         assert_eq!(doc.annotations[1].as_ref().unwrap().classes.at(4, 1), 4);
         assert!(!doc.is_labeled(0) && doc.is_labeled(1));
+    }
+
+    #[test]
+    fn the_partial_flag_is_an_undoable_edit_of_annotated_photos_only() {
+        let mut doc = Document::new(2, 0);
+        let mut undo = UndoStack::default();
+        // Photo 0 has no annotation: the flag has nothing to qualify.
+        assert!(doc.set_partial(0, true).is_empty());
+        assert!(!doc.is_partial(0));
+        let square = Mask::from_fn(8, 6, |x, _| x < 3);
+        undo.push(doc.accept_mask(1, &square, &class(class_id::LICHEN)));
+        let complete = doc.clone();
+        undo.push(doc.set_partial(1, true));
+        assert!(doc.is_partial(1));
+        // Setting it again changes nothing and records nothing.
+        assert!(doc.set_partial(1, true).is_empty());
+        undo.undo(&mut doc);
+        assert_eq!(doc, complete);
+        assert!(!doc.is_partial(1));
+        undo.redo(&mut doc);
+        assert!(doc.is_partial(1));
     }
 
     #[test]

@@ -31,6 +31,7 @@ pub fn to_project(
                 SavedAnnotation {
                     classes: a.classes.clone(),
                     instances: a.instances.as_ref().map(InstanceImage::from_label_image),
+                    partial: a.partial,
                 },
             ))
         })
@@ -43,6 +44,7 @@ pub fn to_project(
         plane_angle_deg: growth.plane_angle_deg,
         delta_e: growth.delta_e,
         global_normal: false,
+        seed002_criteria: growth.seed002_criteria,
     };
     project.next_instance = doc.next_instance;
     project
@@ -78,6 +80,7 @@ pub fn from_project(
         doc.annotations[k] = Some(ImageAnnotation {
             classes: saved.classes.clone(),
             instances,
+            partial: saved.partial,
         });
     }
     if let Some(labels) = &project.point_labels {
@@ -96,6 +99,7 @@ pub fn from_project(
         normal_angle_deg: g.normal_angle_deg,
         plane_angle_deg: g.plane_angle_deg,
         delta_e: g.delta_e,
+        seed002_criteria: g.seed002_criteria,
         ..GrowthControls::default()
     };
     Ok((doc, growth))

@@ -147,6 +147,8 @@ pub struct Edit {
     pub points: Option<PointEdit>,
     /// The next free instance id before and after.
     pub next_instance: Option<(u32, u32)>,
+    /// A photo marked as annotated in part (`true`) or completely, by this edit.
+    pub partial: Option<(usize, bool)>,
 }
 
 impl Edit {
@@ -155,6 +157,7 @@ impl Edit {
         self.pixels.iter().all(|p| p.diff.is_empty())
             && self.points.as_ref().is_none_or(PointEdit::is_empty)
             && self.next_instance.is_none_or(|(a, b)| a == b)
+            && self.partial.is_none()
     }
 
     /// Applies the edit to `doc` backwards (`undo`) or forwards.
@@ -173,6 +176,11 @@ impl Edit {
         }
         if let Some((before, after)) = self.next_instance {
             doc.next_instance = if undo { before } else { after };
+        }
+        if let Some((image, partial)) = self.partial
+            && let Some(Some(annotation)) = doc.annotations.get_mut(image)
+        {
+            annotation.partial = partial != undo;
         }
     }
 }

@@ -362,6 +362,7 @@ impl Workspace {
                 self.fill_holes();
             }
         });
+        self.partial_toggle(ui);
         ui.separator();
         self.view3d.options_ui(ui);
         ui.separator();
@@ -369,6 +370,25 @@ impl Workspace {
             && (0..self.scene.images.len()).any(|i| self.doc.is_labeled(i));
         if let Some(action) = self.propagation.panel.ui(ui, &self.scene.labels, can_run) {
             self.panel_action(ui.ctx(), action);
+        }
+    }
+
+    /// The current photo's "annotated in part" flag (SPEC §4.3), once it has labels.
+    fn partial_toggle(&mut self, ui: &mut egui::Ui) {
+        let current = self.photo.current;
+        let mut partial = self.doc.is_partial(current);
+        let toggle = ui
+            .add_enabled(
+                self.doc.is_labeled(current),
+                egui::Checkbox::new(&mut partial, "Photo annotated in part"),
+            )
+            .on_hover_text(
+                "unlabeled pixels of this photo mean \"not annotated\" instead of \
+                 \"none of the classes\": they do not keep growth out",
+            );
+        if toggle.changed() {
+            let edit = self.doc.set_partial(current, partial);
+            self.record(edit);
         }
     }
 

@@ -74,6 +74,7 @@ impl Propagation {
         self.panel.wave = 0;
         self.panel.counts.clear();
         self.panel.error = None;
+        self.panel.warnings.clear();
         Ok(())
     }
 
@@ -190,6 +191,8 @@ impl Workspace {
                         report.projected,
                         if cancelled { " (kept)" } else { "" }
                     );
+                    self.propagation.panel.warnings =
+                        report.warnings.iter().map(ToString::to_string).collect();
                     self.propagation.panel.summary = Some(report.summary);
                     self.record(edit);
                     self.view3d.labels_changed(Some(all));

@@ -1,0 +1,127 @@
+//! The colour models of the seed patches ([`super::patches`], [`super::colour_model`]),
+//! from the points growth starts with.
+//!
+//! A patch's samples are its trusted seeds (every seed of it when none is trusted). Its
+//! surround's samples are the points in the 3 × 3 × 3 block of runs around a spread of
+//! those seeds (runs are cells at least the growth radius wide) that are known not to be
+//! its class: blocked by the photos' evidence, or trusted seeds of other classes. Each
+//! model takes at most [`MAX_SAMPLES`] samples, evenly strided.
+
+use rayon::prelude::*;
+
+use super::colour_model::{ClassColour, ColourModel};
+use super::patches::SeedPatches;
+use crate::algo::color::{Lab, srgb_to_lab};
+use crate::algo::spatial_index::{LevelCells, SpatialIndex};
+use crate::util::bitset::BitSet;
+
+/// Most samples per model.
+const MAX_SAMPLES: usize = 4096;
+
+/// Trusted seeds per patch whose surroundings are sampled.
+const SURROUND_SEEDS: usize = 256;
+
+/// What the models are built from, in slot order.
+pub(super) struct ColourInputs<'a> {
+    /// Class per slot (0 = none).
+    pub class: &'a [u16],
+    /// Colours per slot.
+    pub colors: &'a [[u8; 3]],
+    /// Labelled slots growth does not trust.
+    pub weak: Option<&'a BitSet>,
+    /// Slots the photos' evidence keeps from growing.
+    pub blocked: Option<&'a BitSet>,
+}
+
+impl ColourInputs<'_> {
+    fn trusted(&self, slot: usize) -> bool {
+        self.class[slot] != 0 && self.weak.is_none_or(|w| !w.contains(slot))
+    }
+
+    fn lab(&self, slot: usize) -> Lab {
+        srgb_to_lab(self.colors[slot])
+    }
+}
+
+/// The colour criterion of each patch (`None` for a patch without seeds). A class's shared
+/// patch is judged by the whole class: its trusted seeds, or all its seeds when none is.
+pub(super) fn class_colours(
+    index: &SpatialIndex,
+    levels: &LevelCells,
+    inputs: &ColourInputs,
+    patches: &SeedPatches,
+) -> Vec<Option<ClassColour>> {
+    let count = patches.class_of_patch.len();
+    let classes = count - patches.shared;
+    // Per patch, then per class (for the shared patches): all seeds and the trusted ones.
+    let mut seeds: Vec<Vec<usize>> = vec![Vec::new(); count + classes];
+    let mut trusted: Vec<Vec<usize>> = vec![Vec::new(); count + classes];
+    for &(slot, patch) in &patches.seeds {
+        let (slot, patch) = (slot as usize, usize::from(patch));
+        let class = count + usize::from(patches.class_of_patch[patch]);
+        for list in [patch, class] {
+            seeds[list].push(slot);
+            if inputs.trusted(slot) {
+                trusted[list].push(slot);
+            }
+        }
+    }
+    (0..count)
+        .into_par_iter()
+        .map(|p| {
+            let list = if p >= patches.shared {
+                count + usize::from(patches.class_of_patch[p])
+            } else {
+                p
+            };
+            let own = if trusted[list].is_empty() {
+                &seeds[list]
+            } else {
+                &trusted[list]
+            };
+            let samples: Vec<Lab> = strided(own, MAX_SAMPLES).map(|&s| inputs.lab(s)).collect();
+            let class = ColourModel::fit(&samples)?;
+            let id = inputs.class[*own.first()?];
+            let surround = surround_samples(index, levels, inputs, own, id);
+            Some(ClassColour::new(class, ColourModel::fit(&surround)))
+        })
+        .collect()
+}
+
+/// The colours known not to be class `id` around a spread of the seeds `own`.
+fn surround_samples(
+    index: &SpatialIndex,
+    levels: &LevelCells,
+    inputs: &ColourInputs,
+    own: &[usize],
+    id: u16,
+) -> Vec<Lab> {
+    let level = levels.level();
+    let mut runs: Vec<usize> = strided(own, SURROUND_SEEDS)
+        .flat_map(|&slot| {
+            let cell = index.cell_of_slot(slot);
+            let centre = index.coarse_coords(cell, level).map(i64::from);
+            SpatialIndex::block_coords(level, centre).filter_map(|c| levels.run(c))
+        })
+        .collect();
+    runs.sort_unstable();
+    runs.dedup();
+    let not_class: Vec<usize> = runs
+        .iter()
+        .flat_map(|&run| index.slots_of_cells(levels.cells(run)))
+        .filter(|&s| {
+            inputs.blocked.is_some_and(|b| b.contains(s))
+                || (inputs.trusted(s) && inputs.class[s] != id)
+        })
+        .collect();
+    strided(&not_class, MAX_SAMPLES)
+        .map(|&s| inputs.lab(s))
+        .collect()
+}
+
+/// At most `max` items of `items`, evenly strided.
+fn strided<T>(items: &[T], max: usize) -> impl Iterator<Item = &T> {
+    items
+        .iter()
+        .step_by(items.len().div_ceil(max.max(1)).max(1))
+}

@@ -1,0 +1,210 @@
+//! Propagation on data its defaults were not chosen on (SPEC §4.1–4.4): demo seeds other
+//! than the CLI tests' (7), photo triples drawn at random (never the best), masks shifted,
+//! dilated and eroded by two pixels as a segmenter's are, a low-contrast variant, a cloud
+//! without colours and the scene at 1/100 scale. The figures are `BENCHMARKS.md`'s
+//! "Propagation robustness" table (three triples per seed; here the first two of the same
+//! draw), and every bound sits below the worst figure measured there. mIoU is over the
+//! anomaly patches the photos see ([`seen_patches`]): a patch no photo shows can only be
+//! found by chance.
+
+#![allow(clippy::unwrap_used)]
+
+use std::sync::{Mutex, OnceLock};
+
+use ashlar::algo::propagate::{Criteria, PropagateParams};
+use ashlar::demo::robustness::{
+    CaseResult, Perturbation, random_photo_sets, run_case, scaled, seen_patches,
+};
+use ashlar::demo::site::Site;
+use ashlar::demo::{Contrast, DemoParams, generate};
+use ashlar::io::masks::{ImageMasks, read_mask_dir};
+use ashlar::io::scene::{SceneOverrides, load_scene};
+use ashlar::model::Scene;
+
+/// Random photo triples per scene.
+const TRIPLES: usize = 2;
+
+/// One demo scene with its ground truth and photo triples.
+struct Fixture {
+    scene: Scene,
+    masks: Vec<ImageMasks>,
+    truth: Vec<u16>,
+    sets: Vec<Vec<usize>>,
+    counted: Vec<Vec<bool>>,
+}
+
+impl Fixture {
+    /// The worst seen-patch mIoU and stone leak over the triples, on `scene` (this
+    /// fixture's, or a variant of it).
+    fn worst(&self, scene: &Scene, perturbation: Perturbation, criteria: Criteria) -> Worst {
+        let mut params = PropagateParams {
+            criteria,
+            ..PropagateParams::default()
+        };
+        params.growing.gsd_m = scene.gsd_median().expect("the demo has a GSD") as f32;
+        let mut worst = Worst {
+            miou: f64::INFINITY,
+            leak: 0.0,
+        };
+        for (set, counted) in self.sets.iter().zip(&self.counted) {
+            let r: CaseResult = run_case(
+                scene,
+                &self.masks,
+                &self.truth,
+                counted,
+                set,
+                perturbation,
+                &params,
+            )
+            .unwrap();
+            worst.miou = worst.miou.min(r.seen_miou);
+            worst.leak = worst.leak.max(r.stone_leak);
+        }
+        worst
+    }
+}
+
+/// The worst case over the triples.
+#[derive(Clone, Copy, Debug)]
+struct Worst {
+    miou: f64,
+    leak: f64,
+}
+
+/// The scenes generated so far, by seed and contrast.
+type Fixtures = Vec<(u64, Contrast, &'static Fixture)>;
+
+/// The scene of `seed` in `contrast`, generated once per test run.
+fn fixture(seed: u64, contrast: Contrast) -> &'static Fixture {
+    static CACHE: OnceLock<Mutex<Fixtures>> = OnceLock::new();
+    let mut cache = CACHE.get_or_init(Default::default).lock().unwrap();
+    if let Some((.., f)) = cache.iter().find(|(s, c, _)| *s == seed && *c == contrast) {
+        return f;
+    }
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("ashlar-robustness-{seed}-{contrast:?}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    let params = DemoParams {
+        out: dir.clone(),
+        points: 300_000,
+        images: 12,
+        width: 1000,
+        height: 750,
+        seed,
+        contrast,
+    };
+    generate(&params, &mut |_| {}).unwrap();
+    let scene = load_scene(&dir, &SceneOverrides::default()).unwrap();
+    let truth = ashlar::io::ply::read_point_cloud(&dir.join("gt/cloud_labels.ply"))
+        .unwrap()
+        .labels
+        .class;
+    let masks = read_mask_dir(&dir.join("gt/masks"), &scene, &scene.labels).unwrap();
+    let sets = random_photo_sets(masks.len(), 3, TRIPLES, seed);
+    let site = Site::build(seed);
+    let counted = sets
+        .iter()
+        .map(|set| seen_patches(&site, &scene, &masks, &truth, set).unwrap())
+        .collect();
+    let fixture: &'static Fixture = Box::leak(Box::new(Fixture {
+        scene,
+        masks,
+        truth,
+        sets,
+        counted,
+    }));
+    cache.push((seed, contrast, fixture));
+    fixture
+}
+
+/// Masks a few pixels off keep most of what the photos see, without leaking into stone,
+/// and far better than seed 002's criteria keep it (measured, worst of seeds 3 and 11:
+/// exact 0.948, shifted 0.911, dilated 0.934, eroded 0.821, leak ≤ 0.24 %; seed 002's
+/// on dilated masks 0.33–0.38).
+#[test]
+fn imperfect_masks_on_unseen_seeds() {
+    for seed in [3, 11] {
+        let f = fixture(seed, Contrast::Normal);
+        let cases = [
+            (Perturbation::Exact, 0.90),
+            (Perturbation::Shifted(2, 2), 0.87),
+            (Perturbation::Shifted(-2, -2), 0.87),
+            (Perturbation::Dilated(2), 0.90),
+            (Perturbation::Eroded(2), 0.78),
+        ];
+        for (perturbation, bound) in cases {
+            let w = f.worst(&f.scene, perturbation, Criteria::Robust);
+            println!("seed {seed}, {}: {w:?}", perturbation.name());
+            assert!(
+                w.miou >= bound,
+                "seed {seed}, {}: mIoU {:.3}",
+                perturbation.name(),
+                w.miou
+            );
+            assert!(w.leak <= 0.005, "seed {seed}: stone leak {:.4}", w.leak);
+        }
+        let robust = f.worst(&f.scene, Perturbation::Dilated(2), Criteria::Robust);
+        let seed002 = f.worst(&f.scene, Perturbation::Dilated(2), Criteria::Seed002);
+        assert!(
+            robust.miou >= seed002.miou + 0.4,
+            "seed {seed}, dilated masks: {robust:?} vs seed 002's {seed002:?}"
+        );
+    }
+}
+
+/// Without colours growth only closes gaps, and stays out of stone (measured worst:
+/// exact 0.819, shifted 0.678, leak 0.72 %).
+#[test]
+fn clouds_without_colours() {
+    for seed in [3, 11] {
+        let f = fixture(seed, Contrast::Normal);
+        let mut bare = f.scene.clone();
+        bare.cloud.as_mut().unwrap().colors = None;
+        for (perturbation, bound) in [
+            (Perturbation::Exact, 0.78),
+            (Perturbation::Shifted(2, 2), 0.64),
+        ] {
+            let w = f.worst(&bare, perturbation, Criteria::Robust);
+            println!("seed {seed}, no colours, {}: {w:?}", perturbation.name());
+            assert!(
+                w.miou >= bound,
+                "seed {seed}, {}: {w:?}",
+                perturbation.name()
+            );
+            assert!(w.leak <= 0.01, "seed {seed}: {w:?}");
+        }
+    }
+}
+
+/// The same scene in centimetres-as-metres (every length / 100) labels the same points:
+/// no length in the defaults is absolute.
+#[test]
+fn other_units_give_the_same_result() {
+    let f = fixture(3, Contrast::Normal);
+    let base = f.worst(&f.scene, Perturbation::Shifted(2, 2), Criteria::Robust);
+    let small = f.worst(
+        &scaled(&f.scene, 0.01),
+        Perturbation::Shifted(2, 2),
+        Criteria::Robust,
+    );
+    assert!(
+        (base.miou - small.miou).abs() <= 0.005,
+        "{base:?} at scale 1, {small:?} at 1/100"
+    );
+}
+
+/// Anomalies within ΔE 10 of their stone (grey-green lichen on grey stone) grow without
+/// flooding it (measured on seed 5: exact 0.864, shifted 0.825, leak ≤ 0.08 %).
+#[test]
+fn low_contrast_classes() {
+    let f = fixture(5, Contrast::Low);
+    for (perturbation, bound) in [
+        (Perturbation::Exact, 0.83),
+        (Perturbation::Shifted(2, 2), 0.79),
+    ] {
+        let w = f.worst(&f.scene, perturbation, Criteria::Robust);
+        println!("seed 5, low contrast, {}: {w:?}", perturbation.name());
+        assert!(w.miou >= bound, "{}: {w:?}", perturbation.name());
+        assert!(w.leak <= 0.003, "{}: {w:?}", perturbation.name());
+    }
+}
