@@ -208,3 +208,110 @@ fn low_contrast_classes() {
         assert!(w.leak <= 0.003, "{}: {w:?}", perturbation.name());
     }
 }
+
+/// `ashlar demo --seed 23`, photo IMG_0004, the lichen patch at the wall's end corner
+/// (spanning the end cap and the outer face): that photo's exact mask once labelled none
+/// of the patch's points it sees, and a click mask there then grew lichen over 79 k stone
+/// points. The photo must label the points it truly sees on lichen pixels (measured 0.99),
+/// and growth from it must stay off the stone.
+#[test]
+fn seed_23_end_corner_is_labelled_from_its_photo() {
+    use ashlar::model::labels::class_id::{LICHEN, STONE};
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("ashlar-robustness-23");
+    let _ = std::fs::remove_dir_all(&dir);
+    let params = DemoParams {
+        out: dir.clone(),
+        seed: 23,
+        ..DemoParams::default()
+    };
+    generate(&params, &mut |_| {}).unwrap();
+    let scene = load_scene(&dir, &SceneOverrides::default()).unwrap();
+    let truth = ashlar::io::ply::read_point_cloud(&dir.join("gt/cloud_labels.ply"))
+        .unwrap()
+        .labels
+        .class;
+    let objects: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("gt/objects.json")).unwrap())
+            .unwrap();
+    let patch = objects["patches"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["class"] == LICHEN && p["note"].as_str().unwrap().starts_with("end corner"))
+        .expect("seed 23 has a lichen patch at the end corner");
+    let centre: Vec<f64> = (0..3)
+        .map(|i| patch["centre"][i].as_f64().unwrap())
+        .collect();
+    let radius = patch["radius_m"].as_f64().unwrap();
+
+    let masks = read_mask_dir(&dir.join("gt/masks"), &scene, &scene.labels).unwrap();
+    let photo = masks
+        .iter()
+        .find(|m| scene.images[m.image].stem() == "IMG_0004")
+        .unwrap();
+    let mask = photo.classes.as_ref().unwrap();
+    let camera = &scene.images[photo.image].camera;
+    let cloud = scene.cloud.as_ref().unwrap();
+    let seen = ashlar::demo::visibility::sightings(&Site::build(23), camera, cloud).unwrap();
+    let on_lichen_pixel = |i: usize| {
+        camera
+            .project(&cloud.world_position(i))
+            .is_some_and(|[u, v]| {
+                let (x, y) = (u as u32, v as u32);
+                x < mask.width
+                    && y < mask.height
+                    && mask.values[(y * mask.width + x) as usize] == LICHEN
+            })
+    };
+    let eligible: Vec<usize> = (0..cloud.len())
+        .filter(|&i| {
+            let p = cloud.world_position(i);
+            let d =
+                ((p.x - centre[0]).powi(2) + (p.y - centre[1]).powi(2) + (p.z - centre[2]).powi(2))
+                    .sqrt();
+            truth[i] == LICHEN
+                && d <= radius + 0.1
+                && seen[i].is_some_and(|s| s.visible() && s.resolved())
+                && on_lichen_pixel(i)
+        })
+        .collect();
+    assert!(eligible.len() > 500, "{} eligible points", eligible.len());
+
+    let gsd = scene.gsd_median().unwrap() as f32;
+    let run = |skip_growing: bool| {
+        let mut params = PropagateParams {
+            skip_growing,
+            ..PropagateParams::default()
+        };
+        params.growing.gsd_m = gsd;
+        let mut cloud = cloud.clone();
+        let images =
+            ashlar::algo::propagate::MaskedImage::of_scene(&scene, [(photo.image, mask, None)]);
+        ashlar::algo::propagate::propagate(&mut cloud, &images, &scene.labels, &params, |_| {
+            std::ops::ControlFlow::Continue(())
+        })
+        .unwrap();
+        cloud.labels.class
+    };
+    let projected = run(true);
+    let labelled = eligible.iter().filter(|&&i| projected[i] == LICHEN).count();
+    println!(
+        "{labelled} of {} eligible corner points labelled",
+        eligible.len()
+    );
+    assert!(
+        labelled * 100 >= eligible.len() * 90,
+        "{labelled} of {} corner points labelled lichen",
+        eligible.len()
+    );
+    let grown = run(false);
+    let stone = truth.iter().filter(|&&t| t == STONE).count();
+    let lichen_on_stone = (grown.iter().zip(&truth))
+        .filter(|(p, t)| **p == LICHEN && **t == STONE)
+        .count();
+    println!("{lichen_on_stone} stone points grown as lichen of {stone}");
+    assert!(
+        lichen_on_stone * 100 <= stone,
+        "lichen grew over {lichen_on_stone} of {stone} stone points"
+    );
+}
