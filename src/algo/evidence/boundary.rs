@@ -25,18 +25,29 @@ impl BoundaryDistance {
         let (w, h) = (width as usize, height as usize);
         assert_eq!(pixels.len(), w * h, "one value per pixel");
         let reach = usize::from(cap);
-        let at = |x: usize, y: usize| pixels[y * w + x];
-        // The edge pixels of each row.
+        let row = |y: usize| &pixels[y * w..(y + 1) * w];
+        // The edge pixels of each row; a row of one value between rows of that value (most
+        // of a photo: masks cover little of it) has none, found by a vectorized compare.
         let edges: Vec<Vec<u32>> = (0..h)
             .into_par_iter()
             .map(|y| {
+                let here = row(y);
+                let up = (y > 0).then(|| row(y - 1));
+                let down = (y + 1 < h).then(|| row(y + 1));
+                let Some(&first) = here.first() else {
+                    return Vec::new();
+                };
+                let uniform = |r: &[u16]| r.iter().all(|&v| v == first);
+                if uniform(here) && up.is_none_or(uniform) && down.is_none_or(uniform) {
+                    return Vec::new();
+                }
                 (0..w)
                     .filter(|&x| {
-                        let v = at(x, y);
-                        (x > 0 && at(x - 1, y) != v)
-                            || (x + 1 < w && at(x + 1, y) != v)
-                            || (y > 0 && at(x, y - 1) != v)
-                            || (y + 1 < h && at(x, y + 1) != v)
+                        let v = here[x];
+                        (x > 0 && here[x - 1] != v)
+                            || (x + 1 < w && here[x + 1] != v)
+                            || up.is_some_and(|u| u[x] != v)
+                            || down.is_some_and(|d| d[x] != v)
                     })
                     .map(|x| x as u32)
                     .collect()
