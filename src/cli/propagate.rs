@@ -167,7 +167,7 @@ pub fn run(args: &PropagateArgs) -> anyhow::Result<()> {
     print!("{}", summary_table(&report.summary));
     if let Some(growing) = &report.growing {
         println!(
-            "grown {} points in {} waves{}; {} projected labels of a narrow margin judged again",
+            "grown {} points in {} waves{}; {} uncertain projected labels taken back for their colour",
             growing.grown,
             growing.waves,
             if growing.cancelled {

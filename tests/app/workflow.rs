@@ -213,6 +213,21 @@ fn prompt_accept_propagate_and_undo_on_the_demo_scene() {
     harness.run_steps(2);
     assert_eq!(harness.state().workspace().unwrap().document(), &propagated);
 
+    // "Photo annotated in part" marks the labelled photo partial, as an undoable edit.
+    harness.get_by_label("Photo annotated in part").click();
+    harness.run_steps(2);
+    assert!(
+        harness
+            .state()
+            .workspace()
+            .unwrap()
+            .document()
+            .is_partial(image)
+    );
+    harness.key_press_modifiers(Modifiers::COMMAND, egui::Key::Z);
+    harness.run_steps(2);
+    assert_eq!(harness.state().workspace().unwrap().document(), &propagated);
+
     super::project::save_and_reopen(&mut harness, &dir, &propagated);
     let _ = std::fs::remove_dir_all(&dir);
 }
