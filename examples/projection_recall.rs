@@ -18,19 +18,12 @@ use std::path::Path;
 
 use anyhow::Context;
 use ashlar::algo::propagate::{MaskedImage, PropagateParams, propagate};
+use ashlar::demo::robustness::ANOMALIES;
 use ashlar::demo::site::Site;
 use ashlar::demo::visibility::sightings;
 use ashlar::io::masks::read_mask_dir;
 use ashlar::io::scene::{SceneOverrides, load_scene};
 use ashlar::model::LabelImage;
-use ashlar::model::labels::class_id;
-
-const ANOMALIES: [u16; 4] = [
-    class_id::LICHEN,
-    class_id::ENCRUSTATION,
-    class_id::VEGETATION,
-    class_id::HEALING,
-];
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();

@@ -4,18 +4,11 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+use ashlar::demo::robustness::ANOMALIES;
 use ashlar::demo::{DemoParams, generate};
 use ashlar::model::labels::class_id;
 
 use crate::support::*;
-
-/// The anomaly classes of seed 002.
-const ANOMALIES: [u16; 4] = [
-    class_id::LICHEN,
-    class_id::ENCRUSTATION,
-    class_id::VEGETATION,
-    class_id::HEALING,
-];
 
 /// One demo scene per test run (generating it is the slow part), shared with the other
 /// workflow tests (e.g. `export`); it lives under Cargo's target folder and the next run

@@ -9,6 +9,7 @@
 
 #![allow(clippy::unwrap_used)]
 
+use std::path::{Path, PathBuf};
 use std::sync::{Mutex, OnceLock};
 
 use ashlar::algo::propagate::{Criteria, PropagateParams};
@@ -71,6 +72,30 @@ struct Worst {
     leak: f64,
 }
 
+/// Where the scene of `params` is generated (its `out` is ignored).
+fn scene_dir(params: &DemoParams) -> PathBuf {
+    Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!(
+        "ashlar-robustness-{}-{:?}-{}",
+        params.seed, params.contrast, params.points
+    ))
+}
+
+/// Generates the demo scene of `params` afresh and loads it: the scene, the per-point true
+/// classes (cloud order) and its ground-truth masks.
+fn generated(mut params: DemoParams) -> (Scene, Vec<u16>, Vec<ImageMasks>) {
+    let dir = scene_dir(&params);
+    let _ = std::fs::remove_dir_all(&dir);
+    params.out = dir.clone();
+    generate(&params, &mut |_| {}).unwrap();
+    let scene = load_scene(&dir, &SceneOverrides::default()).unwrap();
+    let truth = ashlar::io::ply::read_point_cloud(&dir.join("gt/cloud_labels.ply"))
+        .unwrap()
+        .labels
+        .class;
+    let masks = read_mask_dir(&dir.join("gt/masks"), &scene, &scene.labels).unwrap();
+    (scene, truth, masks)
+}
+
 /// The scenes generated so far, by seed and contrast.
 type Fixtures = Vec<(u64, Contrast, &'static Fixture)>;
 
@@ -81,25 +106,15 @@ fn fixture(seed: u64, contrast: Contrast) -> &'static Fixture {
     if let Some((.., f)) = cache.iter().find(|(s, c, _)| *s == seed && *c == contrast) {
         return f;
     }
-    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("ashlar-robustness-{seed}-{contrast:?}"));
-    let _ = std::fs::remove_dir_all(&dir);
-    let params = DemoParams {
-        out: dir.clone(),
+    let (scene, truth, masks) = generated(DemoParams {
+        out: PathBuf::new(),
         points: 300_000,
         images: 12,
         width: 1000,
         height: 750,
         seed,
         contrast,
-    };
-    generate(&params, &mut |_| {}).unwrap();
-    let scene = load_scene(&dir, &SceneOverrides::default()).unwrap();
-    let truth = ashlar::io::ply::read_point_cloud(&dir.join("gt/cloud_labels.ply"))
-        .unwrap()
-        .labels
-        .class;
-    let masks = read_mask_dir(&dir.join("gt/masks"), &scene, &scene.labels).unwrap();
+    });
     let sets = random_photo_sets(masks.len(), 3, TRIPLES, seed);
     let site = Site::build(seed);
     let counted = sets
@@ -217,19 +232,12 @@ fn low_contrast_classes() {
 #[test]
 fn seed_23_end_corner_is_labelled_from_its_photo() {
     use ashlar::model::labels::class_id::{LICHEN, STONE};
-    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("ashlar-robustness-23");
-    let _ = std::fs::remove_dir_all(&dir);
     let params = DemoParams {
-        out: dir.clone(),
         seed: 23,
         ..DemoParams::default()
     };
-    generate(&params, &mut |_| {}).unwrap();
-    let scene = load_scene(&dir, &SceneOverrides::default()).unwrap();
-    let truth = ashlar::io::ply::read_point_cloud(&dir.join("gt/cloud_labels.ply"))
-        .unwrap()
-        .labels
-        .class;
+    let (scene, truth, masks) = generated(params.clone());
+    let dir = scene_dir(&params);
     let objects: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("gt/objects.json")).unwrap())
             .unwrap();
@@ -244,7 +252,6 @@ fn seed_23_end_corner_is_labelled_from_its_photo() {
         .collect();
     let radius = patch["radius_m"].as_f64().unwrap();
 
-    let masks = read_mask_dir(&dir.join("gt/masks"), &scene, &scene.labels).unwrap();
     let photo = masks
         .iter()
         .find(|m| scene.images[m.image].stem() == "IMG_0004")
