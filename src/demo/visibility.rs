@@ -29,19 +29,6 @@ const MIN_COS: f64 = 0.1;
 /// Three sigmas of the cloud's noise along the normal, m (`sampling`).
 const NOISE_3_SIGMA_M: f64 = 0.009;
 
-/// Which points of `cloud` the camera truly sees (one flag per point, cloud order), at any
-/// obliquity.
-pub fn visible_points(
-    site: &Site,
-    camera: &Camera,
-    cloud: &PointCloud,
-) -> Result<Vec<bool>, UnprojectError> {
-    Ok(sightings(site, camera, cloud)?
-        .into_iter()
-        .map(|s| s.is_some_and(|s| s.visible()))
-        .collect())
-}
-
 /// How the camera's ray through a point meets the surface.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sighting {

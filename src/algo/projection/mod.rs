@@ -482,18 +482,6 @@ impl<'p> ImageVisibility<'p> {
         })
     }
 
-    /// The front range at pixel `(u, v)` and the tangent of its surface's tilt, `None`
-    /// where nothing was splatted (for diagnostics: why a point failed the depth test).
-    pub fn front_at(&self, u: f32, v: f32) -> Option<(f32, f32)> {
-        let bits = self.grid.front_bits(u, v);
-        (bits != u32::MAX).then(|| (range_of(bits), tan_of(bits & TILT_MASK)))
-    }
-
-    /// The depth tolerance of row `row` at `range` on a surface seen at `tan θ`.
-    pub fn tolerance_of(&self, row: usize, range: f32, tan: f32) -> f32 {
-        tolerance_m(&self.params, self.cell_m_per_m, row, range, tan)
-    }
-
     /// Visits every visible point (pass 2) in parallel: each task folds the points of
     /// one chunk of rows, in row order, into an accumulator from `init`; the accumulators
     /// come back in row order. Blocks with no point in the image or all behind the front
