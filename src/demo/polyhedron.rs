@@ -225,13 +225,7 @@ fn face_centre(vertices: &[Vector3<f64>], face: &[usize]) -> Vector3<f64> {
 /// Orders the points of a convex planar polygon counter-clockwise around `normal`.
 fn sort_around(vertices: &[Vector3<f64>], ring: &mut [usize], normal: &Vector3<f64>) {
     let centre = face_centre(vertices, ring);
-    let helper = if normal.x.abs() < 0.9 {
-        Vector3::x()
-    } else {
-        Vector3::y()
-    };
-    let e1 = normal.cross(&helper).normalize();
-    let e2 = normal.cross(&e1);
+    let (e1, e2) = crate::algo::damage::geometry::perpendicular_basis(normal);
     let angle = |i: usize| {
         let d = vertices[i] - centre;
         d.dot(&e2).atan2(d.dot(&e1))

@@ -1,5 +1,6 @@
 //! Exporting a project (SPEC §2 export, §8 `ashlar export`): the annotated cloud as PLY
-//! or LAS 1.4, one cloud per class, the masks as a `--masks` folder, and COCO JSON.
+//! or LAS 1.4, one cloud per class, the masks as a `--masks` folder, and COCO JSON; and the
+//! damage review's HTML report ([`damage_report`]).
 //!
 //! Cloud exports put the project's point labels on the scene's cloud (same points, same
 //! order) and write it with [`crate::io::write_point_cloud`], so they follow the same
@@ -7,6 +8,7 @@
 //! file through a temporary sibling, a folder built aside and swapped in.
 
 pub mod coco;
+pub mod damage_report;
 pub mod masks;
 pub mod split;
 

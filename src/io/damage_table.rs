@@ -12,7 +12,8 @@ use crate::algo::damage::DamageReport;
 /// The CSV header (SPEC §8, in this order).
 pub const DAMAGE_CSV_HEADER: &str = "object_id,shape,status,centroid_x,centroid_y,centroid_z,volume_m3,reference_volume_m3,volume_reduction_pct,grade,paired_with";
 
-/// The damage table as CSV text (empty fields for missing values; `\n` line ends).
+/// The damage table as CSV text (empty fields for missing values and for the grade of an
+/// unmatched object; `\n` line ends).
 pub fn damage_csv(report: &DamageReport) -> String {
     let mut out = String::with_capacity(128 * (report.rows.len() + 1));
     out.push_str(DAMAGE_CSV_HEADER);
@@ -32,7 +33,7 @@ pub fn damage_csv(report: &DamageReport) -> String {
             opt(r.volume_m3, 6),
             opt(r.reference_volume_m3, 6),
             opt(r.volume_reduction_pct, 2),
-            r.grade.as_str(),
+            r.grade.map_or("", |g| g.as_str()),
             r.paired_with.map_or_else(String::new, |p| p.to_string()),
         );
     }

@@ -11,6 +11,9 @@
 //! 3. A folder with Ashlar's `cameras.json` (images in `images/` or beside it).
 //! 4. A Metashape export: a cameras `.xml` in the folder, the cloud/mesh beside it, images
 //!    in `images/` or the folder itself (matched by stem, since Metashape labels are stems).
+//! 5. A folder holding only a cloud and/or a mesh (SPEC §8): a scene without photos, e.g. a
+//!    scan or a labelled cloud handed over for the damage review. A PLY with faces is the
+//!    mesh; `classes.json` beside them is the class list.
 
 use std::path::{Path, PathBuf};
 
@@ -129,10 +132,62 @@ pub fn detect_scene(path: &Path) -> Result<SceneParts, FormatError> {
     if let Some(parts) = detect_metashape(path)? {
         return Ok(parts);
     }
+    if let Some(parts) = detect_loose_files(path)? {
+        return Ok(parts);
+    }
     Err(FormatError::file(
         path,
-        "no scene found: expected scene.json, a COLMAP workspace (images/ + sparse/0/) or a Metashape cameras .xml",
+        "no scene found: expected scene.json, a COLMAP workspace (images/ + sparse/0/), a Metashape cameras .xml, or a point cloud (.ply, .las, .laz) or mesh (.glb, .gltf, .obj, .ply)",
     ))
+}
+
+/// Layout 5: the one cloud and/or the one mesh in `dir`; `None` when it has neither, an
+/// error naming the files when it has several of a kind.
+fn detect_loose_files(dir: &Path) -> Result<Option<SceneParts>, FormatError> {
+    let entries = std::fs::read_dir(dir).map_err(|e| FormatError::io(dir, &e))?;
+    let mut files: Vec<PathBuf> = entries
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .filter(|p| p.is_file())
+        .collect();
+    files.sort();
+    let (mut clouds, mut meshes) = (Vec::new(), Vec::new());
+    for file in files {
+        match super::extension(&file).as_str() {
+            "las" | "laz" => clouds.push(file),
+            "glb" | "gltf" | "obj" => meshes.push(file),
+            "ply" if super::ply::has_faces(&file)? => meshes.push(file),
+            "ply" => clouds.push(file),
+            _ => {}
+        }
+    }
+    let one = |found: Vec<PathBuf>, what: &str| match found.len() {
+        0 | 1 => Ok(found.into_iter().next()),
+        _ => Err(FormatError::file(
+            dir,
+            format!(
+                "several {what} files ({}): name one with --{what} or write a scene.json",
+                found
+                    .iter()
+                    .filter_map(|p| p.file_name()?.to_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        )),
+    };
+    let (cloud, mesh) = (one(clouds, "cloud")?, one(meshes, "mesh")?);
+    if cloud.is_none() && mesh.is_none() {
+        return Ok(None);
+    }
+    let labels = Some(dir.join("classes.json")).filter(|p| p.is_file());
+    Ok(Some(SceneParts {
+        name: folder_name(dir),
+        layout: "cloud/mesh only".into(),
+        cloud,
+        mesh,
+        labels,
+        ..SceneParts::default()
+    }))
 }
 
 fn read_manifest(path: &Path) -> Result<SceneParts, FormatError> {

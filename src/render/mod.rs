@@ -37,6 +37,7 @@
 mod block_on;
 mod composite;
 mod context;
+mod damage_views;
 mod frusta;
 mod gpu_types;
 mod headless;
@@ -56,6 +57,10 @@ mod targets;
 mod view;
 
 pub use context::GpuContext;
+pub use damage_views::{
+    CLOSEUP_SIZE, DamageGeometry, grade_classes, grade_code, grade_palette, render_damage_closeups,
+    report_closeups,
+};
 pub use headless::{read_texture, render_to_image};
 pub use image_layer::{ImageLayer, ImageLayerData, ProjectedPoint, render_image_view};
 pub use photo_view::render_photo_view;

@@ -45,12 +45,7 @@ impl Renderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let palette = buffer_init(
-            device,
-            "palette",
-            bytemuck::cast_slice(&class_palette(&crate::model::LabelSet::heritage_default())),
-            wgpu::BufferUsages::STORAGE,
-        );
+        let palette = palette_buffer(device, &crate::model::LabelSet::heritage_default());
         Self {
             output_format,
             frame,
@@ -77,12 +72,7 @@ impl Renderer {
         queue: &wgpu::Queue,
         data: &SceneRenderData,
     ) {
-        self.palette = buffer_init(
-            device,
-            "palette",
-            bytemuck::cast_slice(&class_palette(data.palette)),
-            wgpu::BufferUsages::STORAGE,
-        );
+        self.palette = palette_buffer(device, data.palette);
         self.points
             .upload(device, data.cloud, data.origin, &self.frame, &self.palette);
         self.mesh
@@ -99,6 +89,17 @@ impl Renderer {
         self.lines.upload(device, &geometry.segments, &self.frame);
         self.frusta
             .upload(device, queue, &geometry.quads, &data.cameras, &self.frame);
+    }
+
+    /// Recolours the classes in place (e.g. by damage grade) without uploading the scene
+    /// again; ids beyond the palette buffer's length keep their colours.
+    pub fn set_palette(&self, queue: &wgpu::Queue, palette: &crate::model::LabelSet) {
+        let mut table = class_palette(palette);
+        let capacity = (self.palette.size() / 4) as usize;
+        let fill = table[0];
+        table.resize(table.len().max(MIN_PALETTE_ENTRIES), fill);
+        table.truncate(capacity);
+        queue.write_buffer(&self.palette, 0, bytemuck::cast_slice(&table));
     }
 
     /// Number of cloud points on the GPU (clouds beyond the device's buffer limit are cut).
@@ -246,4 +247,21 @@ impl Renderer {
         let id = read_id(device, queue, targets, pixel).ok()?;
         Picked::decode(id)
     }
+}
+
+/// Palette entries allocated at least, so [`Renderer::set_palette`] can swap in a short
+/// palette (the damage grades) over any scene's.
+const MIN_PALETTE_ENTRIES: usize = 256;
+
+/// The class palette as a storage buffer of at least [`MIN_PALETTE_ENTRIES`] entries.
+fn palette_buffer(device: &wgpu::Device, palette: &crate::model::LabelSet) -> wgpu::Buffer {
+    let mut table = class_palette(palette);
+    let grey = table[0];
+    table.resize(table.len().max(MIN_PALETTE_ENTRIES), grey);
+    buffer_init(
+        device,
+        "palette",
+        bytemuck::cast_slice(&table),
+        wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+    )
 }

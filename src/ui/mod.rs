@@ -7,6 +7,7 @@
 //! ([`view3d`]) is the only place that joins egui and the renderer.
 
 pub mod app;
+pub mod damage_panel;
 mod help;
 pub mod image_strip;
 pub mod image_view;

@@ -1,7 +1,8 @@
 //! Plumbing shared by every layer, with no knowledge of scenes or formats: a seeded random
 //! generator, bit sets, packed normals, the parallel scatter helper, software prefetch and
-//! the allocator policy between memory-heavy stages.
+//! the allocator policy between memory-heavy stages, base64 for inlined pictures.
 
+pub mod base64;
 pub mod bitset;
 pub(crate) mod freed_memory;
 pub mod packed_normal;

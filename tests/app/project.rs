@@ -13,7 +13,7 @@ use ashlar::ui::state::document::Document;
 use egui::Modifiers;
 use egui_kittest::kittest::Queryable;
 
-use super::support::{self, run_until};
+use super::support::{self, run_until, wait_for_writes};
 
 /// Saves the open workspace as `dir/demo.ashlar`, then checks that Ctrl+S saves again
 /// after an edit, and that a new app opening the folder holds `expected` exactly.
@@ -160,13 +160,6 @@ fn opening_over_unsaved_changes_asks_first() {
         Duration::from_secs(300),
         |app| app.workspace().is_some_and(|w| !w.is_dirty()),
     );
-}
-
-/// Steps until the workspace's background save / export has finished.
-fn wait_for_writes(harness: &mut egui_kittest::Harness<'static, ashlar::ui::AshlarApp>) {
-    run_until(harness, "the write", Duration::from_secs(60), |app| {
-        app.workspace().is_some_and(|w| !w.is_writing())
-    });
 }
 
 /// A save written in the background holds the changes made before it started: an edit

@@ -74,6 +74,13 @@ pub fn run_until(
     harness.run_steps(4);
 }
 
+/// Steps until the workspace's background save / export has finished.
+pub fn wait_for_writes(harness: &mut Harness<'static, AshlarApp>) {
+    run_until(harness, "the write", Duration::from_secs(120), |app| {
+        app.workspace().is_some_and(|w| !w.is_writing())
+    });
+}
+
 /// Clicks "Open the demo scene" on the start screen and steps until the workspace is up.
 pub fn open_demo(harness: &mut Harness<'static, AshlarApp>) {
     harness.run();

@@ -290,7 +290,7 @@ fn damage_from_instance_masks_matches_ground_truth() {
 }
 
 /// A small CSV reader for the damage tables (no quoted fields occur there).
-fn read_csv(path: &Path) -> Vec<Vec<String>> {
+pub fn read_csv(path: &Path) -> Vec<Vec<String>> {
     std::fs::read_to_string(path)
         .unwrap()
         .lines()

@@ -3,6 +3,7 @@
 #![allow(clippy::unwrap_used)]
 
 mod bad_input;
+mod damage_review;
 mod demo_scene;
 mod export;
 mod info;

@@ -174,6 +174,34 @@ pub fn least_squares(a: &DMatrix<f64>, b: &DVector<f64>) -> Option<DVector<f64>>
     x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
+/// Two unit vectors that make a right-handed frame with unit `axis` (`e1 × e2 = axis`):
+/// the plane perpendicular to an up axis, a view direction or a face normal.
+pub fn perpendicular_basis(axis: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    let helper = if axis.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let e1 = axis.cross(&helper).normalize();
+    (e1, axis.cross(&e1))
+}
+
+/// At most `count` of `points`, drawn without replacement by a fixed-seed generator.
+/// Not a stride: mesh vertices come face by face in a regular order, and every k-th one
+/// can fall on a single face.
+pub fn random_subset(points: &[Vector3<f64>], count: usize) -> Vec<Vector3<f64>> {
+    if points.len() <= count {
+        return points.to_vec();
+    }
+    let mut rng = crate::util::rng::SplitMix64::new(0x5355_4253);
+    let mut order: Vec<usize> = (0..points.len()).collect();
+    for i in 0..count {
+        let j = i + rng.below((points.len() - i) as u64) as usize;
+        order.swap(i, j);
+    }
+    order[..count].iter().map(|&i| points[i]).collect()
+}
+
 /// The median of a slice (`None` when empty); sorts a copy.
 pub fn median(values: &[f64]) -> Option<f64> {
     let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();

@@ -1,15 +1,15 @@
 //! Damage grades from volume reduction (seed 000 §2.3, §3.3, Table 4).
 //!
 //! `reduction = 100 · (1 − V / V_ref)`, clamped to `[0, 100]`, against a reference undamaged
-//! volume per shape class: the mean volume of user-chosen objects, or, automatically, the
-//! median of the largest third of the class's volumes (a robust high quantile: intact objects
-//! are the large ones, and the median ignores a few oversized segmentation errors). Grades:
+//! volume per shape class: the mean volume of user-chosen objects, or, automatically, one of
+//! the class's most complete members — the median member of its largest third by volume
+//! (intact objects are the large ones, and the median skips a few oversized segmentation
+//! errors); a damaged member is never the reference of a class where a third is intact.
+//! Grades:
 //! `< moderate_from_pct` none/slight, up to `severe_above_pct` moderate, above it severe;
 //! missing objects are destroyed.
 
 use serde::{Deserialize, Serialize};
-
-use super::geometry::median;
 
 /// Damage degree of one object.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -33,6 +33,16 @@ impl Grade {
         Self::Severe,
         Self::Destroyed,
     ];
+
+    /// The colour the table, the report and the 3D view show the grade in (sRGB).
+    pub fn color(self) -> [u8; 3] {
+        match self {
+            Self::NoneSlight => [67, 160, 71],
+            Self::Moderate => [251, 192, 45],
+            Self::Severe => [229, 57, 53],
+            Self::Destroyed => [94, 53, 177],
+        }
+    }
 
     /// The CSV spelling (SPEC §8).
     pub fn as_str(self) -> &'static str {
@@ -79,10 +89,26 @@ impl Default for GradeParams {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ReferenceSource {
-    /// Median of the largest third of the class.
-    Auto,
+    /// This member: the median of the class's largest third.
+    Auto {
+        /// The reference object.
+        object_id: u32,
+    },
     /// Mean of these objects.
     Objects(Vec<u32>),
+}
+
+impl ReferenceSource {
+    /// For people: `object 7 (automatic)`, `objects 3, 4 (chosen)`.
+    pub fn describe(&self) -> String {
+        match self {
+            Self::Auto { object_id } => format!("object {object_id} (automatic)"),
+            Self::Objects(ids) => {
+                let list: Vec<String> = ids.iter().map(u32::to_string).collect();
+                format!("objects {} (chosen)", list.join(", "))
+            }
+        }
+    }
 }
 
 /// The reference volume of one shape class.
@@ -100,16 +126,15 @@ pub struct ReferenceVolume {
 /// listed ids that belong to it (what `ashlar damage --reference IDS` passes).
 pub const ANY_SHAPE: &str = "*";
 
-/// The automatic reference: the median of the largest `⌈n/3⌉` volumes.
-pub fn auto_reference(volumes: &[f64]) -> Option<f64> {
-    let mut v: Vec<f64> = volumes
-        .iter()
-        .copied()
-        .filter(|x| x.is_finite() && *x > 0.0)
+/// The automatic reference: the index of the median member of the largest `⌈n/3⌉`
+/// volumes (the larger of the two middle ones for an even count).
+pub fn auto_reference(volumes: &[f64]) -> Option<usize> {
+    let mut order: Vec<usize> = (0..volumes.len())
+        .filter(|&i| volumes[i].is_finite() && volumes[i] > 0.0)
         .collect();
-    v.sort_by(|a, b| b.total_cmp(a));
-    let top = v.len().div_ceil(3);
-    median(&v[..top])
+    order.sort_by(|&a, &b| volumes[b].total_cmp(&volumes[a]).then(a.cmp(&b)));
+    let top = order.len().div_ceil(3);
+    (top > 0).then(|| order[(top - 1) / 2])
 }
 
 /// Reference volumes for every shape of `objects` (`(id, shape, volume)`), sorted by shape.
@@ -141,15 +166,15 @@ pub fn reference_volumes(
                     })
                 });
             user.or_else(|| {
-                let class: Vec<f64> = objects
-                    .iter()
-                    .filter(|o| &o.1 == shape)
-                    .map(|o| o.2)
-                    .collect();
-                auto_reference(&class).map(|v| ReferenceVolume {
+                let class: Vec<&(u32, String, f64)> =
+                    objects.iter().filter(|o| &o.1 == shape).collect();
+                let volumes: Vec<f64> = class.iter().map(|o| o.2).collect();
+                auto_reference(&volumes).map(|i| ReferenceVolume {
                     shape: shape.clone(),
-                    volume_m3: v,
-                    source: ReferenceSource::Auto,
+                    volume_m3: class[i].2,
+                    source: ReferenceSource::Auto {
+                        object_id: class[i].0,
+                    },
                 })
             })
         })
@@ -187,19 +212,21 @@ pub struct GradeCount {
 /// Seed 000 Table 4, with the destroyed (missing) objects as a fourth row.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct GradeStatistics {
-    /// Number of objects graded.
+    /// Number of objects in the table, graded or not.
     pub total: usize,
     /// One row per grade, in [`Grade::ALL`] order.
     pub rows: Vec<GradeCount>,
+    /// Objects without a grade (their shape matched no class).
+    pub ungraded: usize,
 }
 
-/// Counts and percentages per grade.
-pub fn grade_statistics(grades: &[Grade]) -> GradeStatistics {
+/// Counts and percentages per grade; `None` is an ungraded object.
+pub fn grade_statistics(grades: &[Option<Grade>]) -> GradeStatistics {
     let total = grades.len();
     let rows = Grade::ALL
         .iter()
         .map(|&g| {
-            let count = grades.iter().filter(|&&x| x == g).count();
+            let count = grades.iter().filter(|&&x| x == Some(g)).count();
             GradeCount {
                 grade: g,
                 count,
@@ -211,7 +238,11 @@ pub fn grade_statistics(grades: &[Grade]) -> GradeStatistics {
             }
         })
         .collect();
-    GradeStatistics { total, rows }
+    GradeStatistics {
+        total,
+        rows,
+        ungraded: grades.iter().filter(|g| g.is_none()).count(),
+    }
 }
 
 #[cfg(test)]
@@ -232,11 +263,15 @@ mod tests {
 
     #[test]
     fn auto_reference_is_the_median_of_the_top_third() {
-        // Nine volumes: top third {1.3 (outlier), 1.01, 1.0} → median 1.01.
+        // Nine volumes: top third {1.3 (outlier), 1.01, 1.0} → median 1.01, index 7.
         let v = [0.5, 1.0, 0.98, 0.2, 1.3, 0.9, 0.97, 1.01, 0.7];
-        assert_eq!(auto_reference(&v), Some(1.01));
+        assert_eq!(auto_reference(&v), Some(7));
         assert_eq!(auto_reference(&[]), None);
-        assert_eq!(auto_reference(&[2.0]), Some(2.0));
+        assert_eq!(auto_reference(&[2.0]), Some(0));
+        // A class of three with one eroded member: the reference is an intact one.
+        assert_eq!(auto_reference(&[1.0, 0.33, 0.99]), Some(0));
+        // Six: top two {1.0, 0.99} → the larger.
+        assert_eq!(auto_reference(&[0.2, 0.99, 0.5, 1.0, 0.4, 0.3]), Some(3));
     }
 
     #[test]
@@ -263,20 +298,27 @@ mod tests {
         assert_eq!(refs[0].volume_m3, 0.5);
         assert_eq!(refs[0].source, ReferenceSource::Objects(vec![2]));
         assert_eq!(refs[1].volume_m3, 2.0);
-        assert_eq!(refs[1].source, ReferenceSource::Auto);
+        assert_eq!(refs[1].source, ReferenceSource::Auto { object_id: 3 });
     }
 
     #[test]
     fn statistics_match_table_4_layout() {
         // Seed 000 Table 4: 33 / 2 / 1 of 36.
-        let mut grades = vec![Grade::NoneSlight; 33];
-        grades.extend([Grade::Moderate, Grade::Moderate, Grade::Severe]);
+        let mut grades = vec![Some(Grade::NoneSlight); 33];
+        grades.extend([
+            Some(Grade::Moderate),
+            Some(Grade::Moderate),
+            Some(Grade::Severe),
+        ]);
         let s = grade_statistics(&grades);
         assert_eq!(s.total, 36);
         assert_eq!(s.rows[0].count, 33);
         assert!((s.rows[0].percent - 91.67).abs() < 0.01);
         assert!((s.rows[1].percent - 5.56).abs() < 0.01);
         assert!((s.rows[2].percent - 2.78).abs() < 0.01);
-        assert_eq!(s.rows[3].count, 0);
+        assert_eq!((s.rows[3].count, s.ungraded), (0, 0));
+        let s = grade_statistics(&[Some(Grade::Destroyed), None]);
+        assert_eq!((s.total, s.rows[3].count, s.ungraded), (2, 1, 1));
+        assert!((s.rows[3].percent - 50.0).abs() < 1e-12);
     }
 }

@@ -16,9 +16,15 @@ use nalgebra::Vector3;
 use super::geometry::{Plane, mean, principal_axes};
 use super::volume::VolumeResult;
 
+/// Default cell size in mean point spacings over the footprint: the highest point of a
+/// cell stands for its whole width, so larger cells overstate sloped tops (3 spacings read
+/// the demo's merlons 2–11 % high, 1.5 spacings within ±2 %), while empty cells are
+/// bridged by their neighbours.
+const CELL_SPACINGS: f64 = 1.5;
+
 /// Height-field volume of points over `base`, with vertical columns along `up` (see the
 /// module docs). `cell_m = None` picks
-/// three times the mean point spacing over the footprint, bounded to 1/100 … 1/8 of the
+/// 1.5 times the mean point spacing over the footprint, bounded to 1/100 … 1/8 of the
 /// smaller footprint side.
 pub fn heightfield_volume(
     points: &[Vector3<f64>],
@@ -70,7 +76,7 @@ pub fn heightfield_volume(
     let small = du.min(dv);
     let cell = cell_m
         .filter(|c| *c > 0.0)
-        .unwrap_or((3.0 * spacing).clamp(small / 100.0, small / 8.0));
+        .unwrap_or((CELL_SPACINGS * spacing).clamp(small / 100.0, small / 8.0));
     let n_strips = ((dv / cell).round() as usize).clamp(1, 100_000);
     let width = dv / n_strips as f64;
     let mut strips: Vec<Vec<[f64; 3]>> = vec![Vec::new(); n_strips];

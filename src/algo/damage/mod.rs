@@ -12,8 +12,9 @@
 //!    triangle or point instance labels.
 //! 4. [`seal`] closes each open surface down to its base plane and [`volume`] integrates it
 //!    (divergence theorem); point objects use [`heightfield`].
-//! 5. [`shapes`] classifies objects when the caller gives no shape; [`grades`] compares
-//!    volumes with a reference per shape and grades them (Table 4 statistics).
+//! 5. [`up_axis`] finds up when the caller does not give it; [`shapes`] classifies objects
+//!    by their [`footprint`] when the caller gives no shape; [`grades`] compares volumes
+//!    with a reference per shape and grades them (Table 4 statistics).
 //! 6. [`frame`] + [`symmetry`]: the wall frame (PCA), quadric facades, width, symmetry
 //!    surface, local axes and pairs; [`missing`] mirrors single objects and fills gaps where
 //!    both sides are missing.
@@ -23,6 +24,7 @@
 
 pub mod adjacency;
 pub mod assess;
+pub mod footprint;
 pub mod fragments;
 pub mod frame;
 pub mod geometry;
@@ -37,10 +39,11 @@ pub mod shapes;
 pub mod symmetry;
 pub mod synthetic;
 pub mod triangle_ids;
+pub mod up_axis;
 pub mod volume;
 
 #[cfg(test)]
 mod wall_tests;
 
-pub use assess::{DamageParams, DamageReport, DamageRow, ObjectStatus, assess_damage};
+pub use assess::{DamageParams, DamageReport, DamageRow, ObjectStatus, UpSource, assess_damage};
 pub use object::{ObjectGeometry, ObjectSurface};

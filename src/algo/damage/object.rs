@@ -99,7 +99,13 @@ pub fn objects_from_triangle_labels(mesh: &Mesh) -> Vec<ObjectGeometry> {
 
 /// One object per non-zero point instance of the cloud (ids = instance ids, ascending).
 pub fn objects_from_point_labels(cloud: &PointCloud) -> Vec<ObjectGeometry> {
-    group_by_label(&cloud.labels.instance)
+    objects_from_point_instances(cloud, &cloud.labels.instance)
+}
+
+/// One object per non-zero id of `instances` (one per point of `cloud`, e.g. the labels
+/// being edited in the app), ids ascending.
+pub fn objects_from_point_instances(cloud: &PointCloud, instances: &[u32]) -> Vec<ObjectGeometry> {
+    group_by_label(instances)
         .into_iter()
         .map(|(id, pts)| ObjectGeometry::from_cloud_points(cloud, id, &pts))
         .collect()

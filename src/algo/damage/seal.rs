@@ -29,10 +29,10 @@ use std::collections::HashMap;
 
 use nalgebra::Vector3;
 
-use super::geometry::{Plane, fit_plane, mean};
+use super::geometry::{Plane, fit_plane, mean, perpendicular_basis};
 
 /// Options of [`seal_surface`].
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SealParams {
     /// World "up" (the direction objects stand along).
     pub up: Vector3<f64>,
@@ -168,6 +168,109 @@ pub fn fit_base_plane(
     // A least-squares plane runs through the middle of the band; the base is its bottom
     // (5th percentile, robust to a few low outliers). Boundary vertices on the base stay put.
     let mut below: Vec<f64> = selected.iter().map(|p| plane.signed_distance(p)).collect();
+    below.sort_by(f64::total_cmp);
+    if let Some(&q) = below.get(below.len() / 20) {
+        plane.point += plane.normal * q;
+    }
+    Some(plane)
+}
+
+/// Cells across the longer side of a point object's footprint when looking for its rim.
+const RIM_GRID: f64 = 24.0;
+
+/// The base plane of a point object (no boundary loops to go by): the object's faces end
+/// at its base, so the lowest point of every cell on the *rim* of its footprint (occupied
+/// cells next to the empty outside or the grid's edge) lies on the base, however much the top
+/// was eroded and however steeply the wall rises under it. A plane is fitted to those rim
+/// minima, refitted three times without the ones more than twice their median distance
+/// above it (a side seen only from its top), then lowered to their 5th percentile. `None`
+/// for fewer than three points.
+pub fn point_base_plane(points: &[Vector3<f64>], up: &Vector3<f64>) -> Option<Plane> {
+    let up = up.try_normalize(1e-12)?;
+    if points.len() < 3 {
+        return None;
+    }
+    let (e1, e2) = perpendicular_basis(&up);
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in points {
+        for (k, e) in [e1, e2].iter().enumerate() {
+            let t = p.dot(e);
+            lo[k] = lo[k].min(t);
+            hi[k] = hi[k].max(t);
+        }
+    }
+    let cell = ((hi[0] - lo[0]).max(hi[1] - lo[1]) / RIM_GRID).max(1e-12);
+    let dims = [0, 1].map(|k| (((hi[k] - lo[k]) / cell).floor() as usize + 1).min(4096));
+    let mut lowest: Vec<Option<(f64, usize)>> = vec![None; dims[0] * dims[1]];
+    for (i, p) in points.iter().enumerate() {
+        let at =
+            |k: usize, e: &Vector3<f64>| (((p.dot(e) - lo[k]) / cell) as usize).min(dims[k] - 1);
+        let c = at(0, &e1) * dims[1] + at(1, &e2);
+        let h = p.dot(&up);
+        if lowest[c].is_none_or(|(best, _)| h < best) {
+            lowest[c] = Some((h, i));
+        }
+    }
+    // Empty cells reached from outside the grid (4-connected): holes in a sparsely sampled
+    // top are not reached, since the faces project onto a dense line of cells around them.
+    let (w, h) = (dims[0] as isize, dims[1] as isize);
+    let empty = |x: isize, y: isize| lowest[x as usize * dims[1] + y as usize].is_none();
+    let mut outside = vec![false; dims[0] * dims[1]];
+    let mut stack: Vec<(isize, isize)> = Vec::new();
+    for x in 0..w {
+        stack.extend([(x, 0), (x, h - 1)]);
+    }
+    for y in 0..h {
+        stack.extend([(0, y), (w - 1, y)]);
+    }
+    while let Some((x, y)) = stack.pop() {
+        let k = x as usize * dims[1] + y as usize;
+        if outside[k] || !empty(x, y) {
+            continue;
+        }
+        outside[k] = true;
+        for (dx, dy) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
+            let (nx, ny) = (x + dx, y + dy);
+            if (0..w).contains(&nx) && (0..h).contains(&ny) {
+                stack.push((nx, ny));
+            }
+        }
+    }
+    let on_rim = |x: isize, y: isize| {
+        [(1, 0), (-1, 0), (0, 1), (0, -1)].iter().any(|(dx, dy)| {
+            let (nx, ny) = (x + dx, y + dy);
+            !(0..w).contains(&nx)
+                || !(0..h).contains(&ny)
+                || outside[nx as usize * dims[1] + ny as usize]
+        })
+    };
+    let mut rim: Vec<Vector3<f64>> = Vec::new();
+    for x in 0..w {
+        for y in 0..h {
+            if let Some((_, i)) = lowest[x as usize * dims[1] + y as usize]
+                && on_rim(x, y)
+            {
+                rim.push(points[i]);
+            }
+        }
+    }
+    let mut plane = plane_or_level(&rim, &up)?;
+    let mut kept = rim.clone();
+    for _ in 0..3 {
+        let mut distances: Vec<f64> = rim.iter().map(|p| plane.signed_distance(p).abs()).collect();
+        distances.sort_by(f64::total_cmp);
+        let limit = 2.0 * distances[distances.len() / 2];
+        kept = rim
+            .iter()
+            .filter(|p| plane.signed_distance(p) <= limit)
+            .copied()
+            .collect();
+        match plane_or_level(&kept, &up) {
+            Some(p) => plane = p,
+            None => break,
+        }
+    }
+    let mut below: Vec<f64> = kept.iter().map(|p| plane.signed_distance(p)).collect();
     below.sort_by(f64::total_cmp);
     if let Some(&q) = below.get(below.len() / 20) {
         plane.point += plane.normal * q;

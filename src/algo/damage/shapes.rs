@@ -1,166 +1,247 @@
 //! Shape classes of repetitive objects when the caller supplies none (seed 000 §4.1.2: a
-//! curved merlon row and a long-bar row).
+//! curved merlon row and a long-bar row), from what damage does not change (SPEC §5.8).
 //!
-//! Each object is described by its extents in the wall frame: length along the wall, depth
-//! across it, and height above its base. Length is the feature least affected by damage
-//! (erosion lowers objects), so classes are the groups of sorted lengths separated by jumps
-//! of more than `relative_gap` (next / previous − 1). A class is called `long_bar` when its
-//! median length is at least `long_bar_aspect` times its largest height, else `merlon`;
-//! repeated names get `_2`, `_3`, … in order of increasing length.
+//! Each object is described by its [`Footprint`]: the length and depth of its base. Erosion
+//! lowers and rounds an object but leaves its base, so an eroded merlon keeps the footprint
+//! of its intact neighbours. Two objects are alike when both sides differ by at most
+//! `tolerance` (relative); classes are the groups linked by likeness (single linkage). A
+//! group smaller than `min_class_size` is not a class: its members join the nearest class
+//! within twice the tolerance, or stay *unmatched* — reported as such, never made their own
+//! reference. (When no group reaches the minimum, as on a wall of very few objects, every
+//! group is a class.) A class is called `long_bar` when its median length is at least
+//! `long_bar_aspect` times its tallest member's height, else `merlon`; repeated names get
+//! `_2`, `_3`, … in order of increasing length.
 
-use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use super::frame::WallFrame;
-use super::geometry::{Plane, median};
+use super::footprint::Footprint;
+use super::geometry::median;
 
 /// Options of [`classify_shapes`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ShapeParams {
-    /// Relative jump in sorted lengths that starts a new class.
-    pub relative_gap: f64,
+    /// Largest relative difference of length and of depth between two alike objects.
+    pub tolerance: f64,
+    /// Fewest members of a class.
+    pub min_class_size: usize,
     /// Length / height ratio from which a class is a long bar.
     pub long_bar_aspect: f64,
+    /// Height band (fraction of the object's height) whose outline is the footprint.
+    pub footprint_band: f64,
 }
 
 impl Default for ShapeParams {
     fn default() -> Self {
         Self {
-            relative_gap: 0.35,
+            tolerance: 0.2,
+            min_class_size: 3,
             long_bar_aspect: 2.0,
+            footprint_band: 0.25,
         }
     }
 }
 
-/// Extents of one object in the wall frame, metres.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ShapeFeatures {
-    /// Along the wall.
-    pub length_m: f64,
-    /// Across the wall.
-    pub depth_m: f64,
-    /// Above the base plane (or the vertical extent without one).
-    pub height_m: f64,
+/// Where an object was classified.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum ShapeClass {
+    /// A member of this class.
+    Class(String),
+    /// Like no class (see the module docs).
+    Unmatched,
 }
 
-/// The extents of some points in `frame`.
-pub fn shape_features(
-    points: &[Vector3<f64>],
-    frame: &WallFrame,
-    base: Option<&Plane>,
-) -> ShapeFeatures {
-    let mut lo = Vector3::repeat(f64::INFINITY);
-    let mut hi = Vector3::repeat(f64::NEG_INFINITY);
-    let mut top = f64::NEG_INFINITY;
-    for p in points {
-        let l = frame.local(p);
-        lo = lo.inf(&l);
-        hi = hi.sup(&l);
-        if let Some(b) = base {
-            top = top.max(b.signed_distance(p));
+/// The name written for unmatched objects.
+pub const UNMATCHED: &str = "unmatched";
+
+impl ShapeClass {
+    /// The class name, or [`UNMATCHED`].
+    pub fn name(&self) -> &str {
+        match self {
+            Self::Class(name) => name,
+            Self::Unmatched => UNMATCHED,
         }
     }
-    if points.is_empty() {
-        return ShapeFeatures {
-            length_m: 0.0,
-            depth_m: 0.0,
-            height_m: 0.0,
-        };
-    }
-    ShapeFeatures {
-        length_m: hi.x - lo.x,
-        depth_m: hi.y - lo.y,
-        height_m: if base.is_some() {
-            top.max(0.0)
-        } else {
-            hi.z - lo.z
-        },
-    }
 }
 
-/// One class name per object (see the module docs).
-pub fn classify_shapes(features: &[ShapeFeatures], params: &ShapeParams) -> Vec<String> {
-    let mut order: Vec<usize> = (0..features.len()).collect();
-    order.sort_by(|&a, &b| {
-        features[a]
-            .length_m
-            .total_cmp(&features[b].length_m)
-            .then(a.cmp(&b))
-    });
-    let mut classes: Vec<Vec<usize>> = Vec::new();
-    for &i in &order {
-        let starts_new = match classes.last().and_then(|c| c.last()) {
-            Some(&prev) => {
-                let (p, q) = (features[prev].length_m, features[i].length_m);
-                p <= 1e-9 || q / p - 1.0 > params.relative_gap
+/// Distance between two footprints: the larger log-ratio of their lengths and depths.
+fn unlikeness(a: &Footprint, b: &Footprint) -> f64 {
+    let log_ratio = |x: f64, y: f64| (x.max(1e-300) / y.max(1e-300)).ln().abs();
+    log_ratio(a.length, b.length).max(log_ratio(a.depth, b.depth))
+}
+
+/// One class per object (see the module docs); `None` footprints (degenerate objects) are
+/// unmatched.
+pub fn classify_shapes(footprints: &[Option<Footprint>], params: &ShapeParams) -> Vec<ShapeClass> {
+    let valid: Vec<usize> = (0..footprints.len())
+        .filter(|&i| footprints[i].is_some())
+        .collect();
+    let fp = |i: usize| {
+        footprints[i]
+            .as_ref()
+            .expect("filtered to valid footprints")
+    };
+    let alike = (1.0 + params.tolerance).ln();
+    let groups = single_linkage(&valid, |a, b| unlikeness(fp(a), fp(b)) <= alike);
+    let big: Vec<&Vec<usize>> = groups
+        .iter()
+        .filter(|g| g.len() >= params.min_class_size)
+        .collect();
+    let classes: Vec<Vec<usize>> = if big.is_empty() {
+        groups.clone()
+    } else {
+        let mut classes: Vec<Vec<usize>> = big.into_iter().cloned().collect();
+        let typical: Vec<Footprint> = classes.iter().map(|c| median_footprint(c, &fp)).collect();
+        let mut joins: Vec<(usize, usize)> = Vec::new();
+        for group in groups.iter().filter(|g| g.len() < params.min_class_size) {
+            for &i in group {
+                let nearest = typical
+                    .iter()
+                    .enumerate()
+                    .map(|(c, t)| (c, unlikeness(fp(i), t)))
+                    .min_by(|a, b| a.1.total_cmp(&b.1));
+                if let Some((c, d)) = nearest
+                    && d <= (1.0 + 2.0 * params.tolerance).ln()
+                {
+                    joins.push((c, i));
+                }
             }
-            None => true,
-        };
-        if starts_new {
-            classes.push(vec![i]);
-        } else if let Some(c) = classes.last_mut() {
-            c.push(i);
         }
-    }
-    let mut names = vec![String::new(); features.len()];
-    let mut used: Vec<String> = Vec::new();
-    for class in &classes {
-        let lengths: Vec<f64> = class.iter().map(|&i| features[i].length_m).collect();
-        let length = median(&lengths).unwrap_or(0.0);
-        let height = class
-            .iter()
-            .map(|&i| features[i].height_m)
-            .fold(0.0, f64::max);
+        for (c, i) in joins {
+            classes[c].push(i);
+        }
+        classes
+    };
+    let mut named: Vec<(f64, &Vec<usize>)> = classes
+        .iter()
+        .map(|c| (median_footprint(c, &fp).length, c))
+        .collect();
+    named.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut out = vec![ShapeClass::Unmatched; footprints.len()];
+    let mut used: Vec<&str> = Vec::new();
+    for (length, class) in named {
+        let height = class.iter().map(|&i| fp(i).height).fold(0.0, f64::max);
         let base = if height > 0.0 && length >= params.long_bar_aspect * height {
             "long_bar"
         } else {
             "merlon"
         };
-        let repeats = used.iter().filter(|u| u.as_str() == base).count();
-        used.push(base.to_string());
+        let repeats = used.iter().filter(|u| **u == base).count();
+        used.push(base);
         let name = if repeats == 0 {
-            base.to_string()
+            base.to_owned()
         } else {
             format!("{base}_{}", repeats + 1)
         };
         for &i in class {
-            names[i] = name.clone();
+            out[i] = ShapeClass::Class(name.clone());
         }
     }
-    names
+    out
+}
+
+/// Median length, depth and height of some objects' footprints.
+fn median_footprint<'a>(members: &[usize], fp: &impl Fn(usize) -> &'a Footprint) -> Footprint {
+    let pick = |f: fn(&Footprint) -> f64| {
+        let values: Vec<f64> = members.iter().map(|&i| f(fp(i))).collect();
+        median(&values).unwrap_or(0.0)
+    };
+    Footprint {
+        length: pick(|f| f.length),
+        depth: pick(|f| f.depth),
+        fill: pick(|f| f.fill),
+        height: pick(|f| f.height),
+    }
+}
+
+/// Connected groups of `items` under the `linked` relation, each in input order, groups in
+/// order of their first member.
+fn single_linkage(items: &[usize], linked: impl Fn(usize, usize) -> bool) -> Vec<Vec<usize>> {
+    let mut parent: Vec<usize> = (0..items.len()).collect();
+    fn root(parent: &mut [usize], mut i: usize) -> usize {
+        while parent[i] != i {
+            parent[i] = parent[parent[i]];
+            i = parent[i];
+        }
+        i
+    }
+    for a in 0..items.len() {
+        for b in a + 1..items.len() {
+            if linked(items[a], items[b]) {
+                let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
+                parent[ra.max(rb)] = ra.min(rb);
+            }
+        }
+    }
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    let mut group_of_root: Vec<Option<usize>> = vec![None; items.len()];
+    for (a, &item) in items.iter().enumerate() {
+        let r = root(&mut parent, a);
+        let g = *group_of_root[r].get_or_insert_with(|| {
+            groups.push(Vec::new());
+            groups.len() - 1
+        });
+        groups[g].push(item);
+    }
+    groups
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn f(length_m: f64, height_m: f64) -> ShapeFeatures {
-        ShapeFeatures {
-            length_m,
-            depth_m: 0.4,
-            height_m,
-        }
+    fn f(length: f64, depth: f64, height: f64) -> Option<Footprint> {
+        Some(Footprint {
+            length,
+            depth,
+            fill: 1.0,
+            height,
+        })
+    }
+
+    fn names(classes: &[ShapeClass]) -> Vec<&str> {
+        classes.iter().map(ShapeClass::name).collect()
     }
 
     #[test]
-    fn lengths_split_into_merlons_and_bars_despite_erosion() {
-        let features = [
-            f(1.0, 0.8),
-            f(2.0, 0.6),
-            f(1.02, 0.3),
-            f(1.97, 0.2),
-            f(0.98, 0.79),
+    fn eroded_objects_stay_in_the_class_of_their_footprint() {
+        // Two merlon shapes; the third object lost two thirds of its height.
+        let fps = [
+            f(1.0, 0.5, 0.8),
+            f(2.0, 0.6, 0.6),
+            f(1.02, 0.49, 0.27),
+            f(1.97, 0.61, 0.2),
+            f(0.98, 0.5, 0.79),
+            f(2.02, 0.6, 0.59),
         ];
-        let names = classify_shapes(&features, &ShapeParams::default());
+        let classes = classify_shapes(&fps, &ShapeParams::default());
         assert_eq!(
-            names,
-            ["merlon", "long_bar", "merlon", "long_bar", "merlon"]
+            names(&classes),
+            [
+                "merlon", "long_bar", "merlon", "long_bar", "merlon", "long_bar"
+            ]
         );
-        let three = [f(1.0, 0.8), f(1.5, 0.8), f(3.5, 0.8)];
+    }
+
+    #[test]
+    fn an_object_like_no_class_is_unmatched_not_a_class_of_its_own() {
+        let mut fps = vec![f(1.0, 0.5, 0.8); 4];
+        fps.push(f(3.0, 1.5, 0.8)); // a buttress labelled by mistake
+        fps.push(f(1.3, 0.55, 0.5)); // a chipped merlon: within twice the tolerance
+        fps.push(None);
+        let classes = classify_shapes(&fps, &ShapeParams::default());
         assert_eq!(
-            classify_shapes(&three, &ShapeParams::default()),
-            ["merlon", "merlon_2", "long_bar"]
+            names(&classes),
+            [
+                "merlon", "merlon", "merlon", "merlon", UNMATCHED, "merlon", UNMATCHED
+            ]
         );
+    }
+
+    #[test]
+    fn small_walls_keep_their_groups_and_names_repeat_in_length_order() {
+        let fps = [f(1.0, 0.5, 0.8), f(1.5, 0.5, 0.8), f(3.5, 0.5, 0.8)];
+        let classes = classify_shapes(&fps, &ShapeParams::default());
+        assert_eq!(names(&classes), ["merlon", "merlon_2", "long_bar"]);
         assert!(classify_shapes(&[], &ShapeParams::default()).is_empty());
     }
 }

@@ -324,3 +324,67 @@ pub fn merlon_wall(p: &WallParams) -> SyntheticWall {
     };
     SyntheticWall { mesh, truth }
 }
+
+impl SyntheticWall {
+    /// The same wall (mesh and truth) turned by `rotation` about the world origin and scaled
+    /// by `scale`: e.g. a +y-up export in centimetres. Volumes scale by `scale³`.
+    pub fn transformed(&self, rotation: &nalgebra::Rotation3<f64>, scale: f64) -> Self {
+        let world: Vec<Vector3<f64>> = (0..self.mesh.positions.len())
+            .map(|i| rotation * self.mesh.world_position(i) * scale)
+            .collect();
+        let origin = rotation * self.mesh.origin * scale;
+        let mesh = Mesh {
+            origin,
+            positions: world
+                .iter()
+                .map(|w| {
+                    let l = w - origin;
+                    [l.x as f32, l.y as f32, l.z as f32]
+                })
+                .collect(),
+            ..self.mesh.clone()
+        };
+        let volume = scale.powi(3);
+        let truth = self
+            .truth
+            .iter()
+            .map(|t| SlotTruth {
+                centroid: rotation * t.centroid * scale,
+                intact_volume_m3: t.intact_volume_m3 * volume,
+                volume_m3: t.volume_m3 * volume,
+                ..t.clone()
+            })
+            .collect();
+        Self { mesh, truth }
+    }
+
+    /// A point cloud sampled uniformly over the mesh's surface, `per_unit2` points per square
+    /// scene unit (seeded), with each point's instance from its triangle and no colours or
+    /// normals: what a labelled scan or SfM cloud of the wall looks like to the damage code.
+    pub fn sampled_cloud(&self, per_unit2: f64, seed: u64) -> crate::model::PointCloud {
+        let mut rng = crate::util::rng::SplitMix64::new(seed);
+        let mut world: Vec<[f64; 3]> = Vec::new();
+        let mut instance = Vec::new();
+        for (t, &label) in self.mesh.triangle_instance.iter().enumerate() {
+            let [a, b, c] = self.mesh.triangle_world(t);
+            let area = 0.5 * (b - a).cross(&(c - a)).norm();
+            let expected = area * per_unit2;
+            let mut count = expected.floor() as usize;
+            if rng.next_f64() < expected - expected.floor() {
+                count += 1;
+            }
+            for _ in 0..count {
+                let (mut u, mut v) = (rng.next_f64(), rng.next_f64());
+                if u + v > 1.0 {
+                    (u, v) = (1.0 - u, 1.0 - v);
+                }
+                let p = a + (b - a) * u + (c - a) * v;
+                world.push([p.x, p.y, p.z]);
+                instance.push(label);
+            }
+        }
+        let mut cloud = crate::model::PointCloud::from_world_positions(&world);
+        cloud.labels.instance = instance;
+        cloud
+    }
+}

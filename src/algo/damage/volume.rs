@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use super::geometry::{Plane, mean};
 use super::heightfield::heightfield_volume;
 use super::object::{ObjectGeometry, ObjectSurface};
-use super::seal::{SealParams, fit_base_plane, seal_surface};
+use super::seal::{SealParams, point_base_plane, seal_surface};
 
 /// Volume and centroid of a solid.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -93,16 +93,7 @@ pub fn measure_object(object: &ObjectGeometry, params: &SealParams) -> ObjectMea
         }
         ObjectSurface::Points(points) => {
             let up = params.up.try_normalize(1e-12).unwrap_or_else(Vector3::z);
-            let (lo, hi) = points
-                .iter()
-                .map(|p| p.dot(&up))
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), z| {
-                    (l.min(z), h.max(z))
-                });
-            let band = params.base_band * (hi - lo).max(0.0);
-            let base = object
-                .base_plane
-                .or_else(|| fit_base_plane(points, &up, band));
+            let base = object.base_plane.or_else(|| point_base_plane(points, &up));
             let v = match &base {
                 Some(plane) => heightfield_volume(points, plane, &up, params.cell_m),
                 None => VolumeResult {

@@ -5,11 +5,13 @@
 use nalgebra::Vector3;
 
 use super::adjacency::MeshAdjacency;
-use super::assess::{DamageParams, DamageReport, ObjectStatus, assess_damage};
+use super::assess::{DamageParams, DamageReport, ObjectStatus, UpSource, assess_damage};
 use super::fragments::{ElementSet, IntegrationParams, integrate_fragments};
-use super::grades::Grade;
+use super::grades::{Grade, ReferenceSource};
 use super::mesh_instances::{InstanceMaskView, MeshInstanceParams, mesh_fragments_from_masks};
-use super::object::{objects_from_integration, objects_from_triangle_labels};
+use super::object::{
+    objects_from_integration, objects_from_point_labels, objects_from_triangle_labels,
+};
 use super::pipeline::{MaskPipelineParams, MaskedView, mesh_objects_from_masks};
 use super::synthetic::{
     MerlonShape, SlotState, SlotTruth, SyntheticWall, Tessellation, WallParams, merlon_wall,
@@ -29,6 +31,13 @@ const BAR: MerlonShape = MerlonShape {
     depth_m: 0.4,
     side_height_m: 0.6,
     cap_height_m: 0.0,
+};
+
+/// The merlon tessellation of the twelve-slot walls.
+const TESS: Tessellation = Tessellation {
+    along: 24,
+    across: 6,
+    up: 8,
 };
 
 fn params(slots: usize, states: Vec<(usize, usize, SlotState)>, tess: Tessellation) -> WallParams {
@@ -58,6 +67,12 @@ fn nearest(wall: &SyntheticWall, c: [f64; 3]) -> (&SlotTruth, f64) {
 
 /// Every present slot found once, reductions within 3 points, grades and missing positions.
 fn check_report(wall: &SyntheticWall, report: &DamageReport) {
+    check_report_at(wall, report, 1.0, 3.0);
+}
+
+/// [`check_report`] for a wall in other units (`scale` scene units per metre), with
+/// reductions within `max_error` points.
+fn check_report_at(wall: &SyntheticWall, report: &DamageReport, scale: f64, max_error: f64) {
     let present: Vec<_> = report
         .rows
         .iter()
@@ -80,7 +95,7 @@ fn check_report(wall: &SyntheticWall, report: &DamageReport) {
     for row in &present {
         let (t, d) = nearest(wall, row.centroid);
         assert!(
-            t.state != SlotState::Missing && d < 0.05,
+            t.state != SlotState::Missing && d < 0.05 * scale,
             "row {} is {d} m from slot {:?}",
             row.object_id,
             (t.row, t.slot)
@@ -89,7 +104,7 @@ fn check_report(wall: &SyntheticWall, report: &DamageReport) {
         let want = 100.0 * (1.0 - t.volume_m3 / t.intact_volume_m3);
         let got = row.volume_reduction_pct.unwrap();
         assert!(
-            (got - want).abs() < 3.0,
+            (got - want).abs() < max_error,
             "slot {:?}: reduction {got} vs {want}",
             (t.row, t.slot)
         );
@@ -100,7 +115,7 @@ fn check_report(wall: &SyntheticWall, report: &DamageReport) {
         } else {
             Grade::Severe
         };
-        assert_eq!(row.grade, grade);
+        assert_eq!(row.grade, Some(grade), "slot {:?}", (t.row, t.slot));
         assert_eq!(row.shape, if t.row == 0 { "merlon" } else { "long_bar" });
     }
     for row in &missing {
@@ -112,12 +127,12 @@ fn check_report(wall: &SyntheticWall, report: &DamageReport) {
             (t.row, t.slot)
         );
         assert!(
-            d < 0.1 * MERLON.length_m,
+            d < 0.1 * MERLON.length_m * scale,
             "missing slot {:?} located {d} m off",
             (t.row, t.slot)
         );
         assert!(matched.insert((t.row, t.slot)), "missing slot found twice");
-        assert_eq!(row.grade, Grade::Destroyed);
+        assert_eq!(row.grade, Some(Grade::Destroyed));
         assert!(row.volume_m3.is_none());
         assert_eq!(row.shape, if t.row == 0 { "merlon" } else { "long_bar" });
     }
@@ -142,12 +157,7 @@ fn labelled_wall_gives_volumes_grades_pairs_and_missing_positions() {
         (0, 10, SlotState::Missing),
         (1, 10, SlotState::Missing),
     ];
-    let tess = Tessellation {
-        along: 24,
-        across: 6,
-        up: 8,
-    };
-    let wall = merlon_wall(&params(12, states, tess));
+    let wall = merlon_wall(&params(12, states, TESS));
     let objects = objects_from_triangle_labels(&wall.mesh);
     let report = assess_damage(&objects, &DamageParams::default());
     check_report(&wall, &report);
@@ -208,6 +218,127 @@ fn labelled_wall_gives_volumes_grades_pairs_and_missing_positions() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("damage.json")).unwrap()).unwrap();
     assert_eq!(json["rows"].as_array().unwrap().len(), report.rows.len());
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The issue-24 wall: eroded merlons of every grade (the worst lost 67 %), one-sided and
+/// two-sided gaps, on a curved, sloped wall.
+fn eroded_wall() -> SyntheticWall {
+    let states = vec![
+        (0, 1, SlotState::Eroded(0.33)),
+        (0, 5, SlotState::Eroded(0.55)),
+        (1, 3, SlotState::Eroded(0.3)),
+        (1, 8, SlotState::Eroded(0.8)),
+        (0, 7, SlotState::Missing),
+        (0, 10, SlotState::Missing),
+        (1, 10, SlotState::Missing),
+    ];
+    merlon_wall(&params(12, states, TESS))
+}
+
+/// What issue 24 found: a labelled cloud (no colours, no normals) with the most eroded
+/// merlon in a shape class of its own, graded intact; and the same cloud in centimetres
+/// with +y up finding no missing merlon. Now both grade like the truth, with up detected.
+#[test]
+fn a_labelled_cloud_grades_the_same_in_any_axis_and_unit() {
+    let wall = eroded_wall();
+    let y_up =
+        nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), -std::f64::consts::FRAC_PI_2);
+    let tilted = nalgebra::Rotation3::from_axis_angle(
+        &nalgebra::Unit::new_normalize(Vector3::new(0.2, 0.9, -0.4)),
+        0.7,
+    );
+    for (rotation, scale) in [
+        (nalgebra::Rotation3::identity(), 1.0),
+        (y_up, 100.0),
+        (tilted, 1000.0),
+    ] {
+        let moved = wall.transformed(&rotation, scale);
+        let cloud = moved.sampled_cloud(900.0 / (scale * scale), 24);
+        let objects = objects_from_point_labels(&cloud);
+        let params = DamageParams {
+            scene_unit_m: 1.0 / scale,
+            ..DamageParams::default()
+        };
+        let report = assess_damage(&objects, &params);
+        let truth_up = rotation * Vector3::z();
+        assert!(
+            Vector3::from(report.up).dot(&truth_up) > 0.999,
+            "up {:?} vs {truth_up:?} ({:?})",
+            report.up,
+            report.up_source
+        );
+        assert!(matches!(report.up_source, UpSource::Detected { .. }));
+        // Volumes in m³ whatever the unit (within 2.5 % of the analytic volume on this
+        // sampling); the worst merlon's reference is an intact one.
+        let worst = wall
+            .truth
+            .iter()
+            .find(|t| t.state == SlotState::Eroded(0.33))
+            .unwrap();
+        let row = report
+            .rows
+            .iter()
+            .find(|r| r.object_id == worst.instance)
+            .unwrap();
+        let reference = report
+            .references
+            .iter()
+            .find(|r| r.shape == row.shape)
+            .unwrap();
+        assert_ne!(
+            reference.source,
+            ReferenceSource::Auto {
+                object_id: worst.instance
+            }
+        );
+        assert!(
+            (reference.volume_m3 - MERLON.volume_m3()).abs() < 0.05 * MERLON.volume_m3(),
+            "scale {scale}: reference {reference:?}, true {}",
+            MERLON.volume_m3()
+        );
+        check_report_at(&moved, &report, scale, 5.0);
+    }
+}
+
+/// An eroded member of a class of three is never its class's reference, whether the
+/// objects are mesh surfaces or points.
+#[test]
+fn an_eroded_member_of_a_class_of_three_never_becomes_the_reference() {
+    let states = vec![
+        (0, 1, SlotState::Eroded(0.45)),
+        (1, 0, SlotState::Eroded(0.5)),
+    ];
+    let tess = Tessellation {
+        along: 16,
+        across: 4,
+        up: 6,
+    };
+    let wall = merlon_wall(&params(3, states, tess));
+    let from_points = objects_from_point_labels(&wall.sampled_cloud(900.0, 5));
+    for objects in [objects_from_triangle_labels(&wall.mesh), from_points] {
+        let report = assess_damage(&objects, &DamageParams::default());
+        assert_eq!(report.references.len(), 2, "{:?}", report.references);
+        for reference in &report.references {
+            let ReferenceSource::Auto { object_id } = reference.source else {
+                panic!("{reference:?}");
+            };
+            let t = wall.truth.iter().find(|t| t.instance == object_id).unwrap();
+            assert_eq!(t.state, SlotState::Intact, "{reference:?}");
+        }
+        for t in wall.truth.iter().filter(|t| t.state != SlotState::Intact) {
+            let row = report
+                .rows
+                .iter()
+                .find(|r| r.object_id == t.instance)
+                .unwrap();
+            assert_eq!(
+                row.grade,
+                Some(Grade::Moderate),
+                "slot {:?}",
+                (t.row, t.slot)
+            );
+        }
+    }
 }
 
 /// A distortion-free pinhole looking from `eye` at `target`.
@@ -319,5 +450,34 @@ fn masks_through_triangle_ids_rebuild_the_objects() {
     assert_eq!(piped.objects, objects);
     assert_eq!(piped.fragment_count, fragments.fragments.len());
     let report = assess_damage(&objects, &DamageParams::default());
+    check_report(&wall, &report);
+}
+
+/// Mesh vertices come face by face in a regular order: a finely tessellated wall (the
+/// damage benchmark's) once made a strided sample of each merlon hold one face only, and
+/// up was "detected" across the wall. A random subset keeps every face.
+#[test]
+fn a_finely_tessellated_wall_finds_up_and_grades_like_the_truth() {
+    let fine = Tessellation {
+        along: 80,
+        across: 20,
+        up: 50,
+    };
+    let states = vec![
+        (0, 1, SlotState::Eroded(0.33)),
+        (1, 3, SlotState::Eroded(0.55)),
+        (0, 7, SlotState::Missing),
+        (1, 10, SlotState::Missing),
+    ];
+    let wall = merlon_wall(&params(12, states, fine));
+    let report = assess_damage(
+        &objects_from_triangle_labels(&wall.mesh),
+        &DamageParams::default(),
+    );
+    assert!(
+        Vector3::from(report.up).dot(&Vector3::z()) > 0.999,
+        "{:?}",
+        report.up
+    );
     check_report(&wall, &report);
 }

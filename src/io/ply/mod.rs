@@ -58,6 +58,20 @@ pub fn read_point_cloud(path: &Path) -> Result<PointCloud, FormatError> {
     with_body(path, &file, vertex::decode)
 }
 
+/// Whether a PLY file holds faces (a mesh) rather than only vertices (a cloud), from its
+/// header alone.
+pub fn has_faces(path: &Path) -> Result<bool, FormatError> {
+    use std::io::Read as _;
+    const HEADER_LIMIT: u64 = 1 << 20;
+    let file = std::fs::File::open(path).map_err(|e| FormatError::io(path, &e))?;
+    let mut head = Vec::new();
+    file.take(HEADER_LIMIT)
+        .read_to_end(&mut head)
+        .map_err(|e| FormatError::io(path, &e))?;
+    let header = header::parse(path, &head)?;
+    Ok(header.element("face").is_some_and(|(_, e)| e.count > 0))
+}
+
 /// Reads a PLY mesh: vertices (positions, colours, texture coordinates) and faces, with
 /// polygons fan-triangulated and optional per-face `class` / `instance` per triangle.
 pub fn read_mesh(path: &Path) -> Result<Mesh, FormatError> {

@@ -19,8 +19,8 @@ use egui_wgpu::RenderState;
 use glam::{DVec3, Vec3, Vec4};
 use image::RgbImage;
 
-use crate::model::{PointLabels, Scene};
-use crate::render::{ColorMode, Picked, SceneRenderData, ViewCamera, ViewOptions};
+use crate::model::{LabelSet, PointLabels, Scene};
+use crate::render::{ColorMode, Marker, Picked, SceneRenderData, ViewCamera, ViewOptions};
 use callback::{SceneCallback, with_renderer};
 
 /// What happened in the 3D view this frame.
@@ -53,6 +53,8 @@ pub struct View3d {
     dirty_labels: Option<Range<usize>>,
     lasso: Vec<egui::Pos2>,
     last_pick: Option<(egui::Pos2, ViewCamera)>,
+    /// Labels drawn instead of the document's (the damage grades), with their palette.
+    class_override: Option<PointLabels>,
 }
 
 impl View3d {
@@ -97,7 +99,68 @@ impl View3d {
             dirty_labels: (points > 0).then_some(0..points),
             lasso: Vec::new(),
             last_pick: None,
+            class_override: None,
         }
+    }
+
+    /// Draws the points with these classes and `palette` instead of the labels being
+    /// edited (the Damage tab's grade colours), or, with `None`, the labels again in the
+    /// scene's `scene_palette`. Switches to the class colour mode when an override is set.
+    pub fn set_class_override(
+        &mut self,
+        classes: Option<Vec<u16>>,
+        palette: &LabelSet,
+        scene_palette: &LabelSet,
+    ) {
+        let points = match (&classes, &self.class_override) {
+            (Some(c), _) => c.len(),
+            (None, Some(old)) => old.class.len(),
+            (None, None) => return,
+        };
+        self.class_override = classes.map(|class| PointLabels {
+            class,
+            ..PointLabels::unlabeled(points)
+        });
+        if self.class_override.is_some() {
+            self.options.color_mode = ColorMode::Class;
+        }
+        if let Some(gpu) = &self.gpu {
+            let shown = if self.class_override.is_some() {
+                palette
+            } else {
+                scene_palette
+            };
+            with_renderer(gpu, |renderer, _, queue| renderer.set_palette(queue, shown));
+        }
+        self.labels_changed(Some(0..points));
+    }
+
+    /// World-space markers drawn over the scene (the Damage tab's ghosts and selection).
+    pub fn set_markers(&mut self, markers: Vec<Marker>) {
+        self.options.markers = markers;
+    }
+
+    /// Moves the camera to look at the world box `lo..hi` from the current direction, at a
+    /// distance that frames it.
+    pub fn fly_to(&mut self, lo: DVec3, hi: DVec3) {
+        let centre = (0.5 * (lo + hi) - self.origin).as_vec3();
+        let radius = (0.5 * (hi - lo).length()).max(1e-3) as f32;
+        let direction = (self.camera.eye - self.camera.target).normalize_or(Vec3::Z);
+        let distance = 2.5 * radius / (0.5 * self.camera.fov_y_rad).tan().max(0.05);
+        self.camera.target = centre;
+        self.camera.eye = centre + direction * distance;
+        self.camera.near = (0.01 * distance).max(1e-4);
+        self.camera.far = self.camera.far.max(distance * 20.0);
+    }
+
+    /// The point the camera looks at, world coordinates.
+    pub fn camera_target(&self) -> DVec3 {
+        self.origin + self.camera.target.as_dvec3()
+    }
+
+    /// The world position of a scene-origin-relative render position.
+    pub fn render_origin(&self) -> DVec3 {
+        self.origin
     }
 
     /// Marks point labels in `range` as changed (uploaded before the next frame).
@@ -142,8 +205,9 @@ impl View3d {
             return View3dOutput::default();
         };
         if let Some(range) = self.dirty_labels.take() {
+            let shown = self.class_override.as_ref().unwrap_or(labels);
             with_renderer(&gpu, |renderer, _, queue| {
-                renderer.update_point_labels(queue, labels, range);
+                renderer.update_point_labels(queue, shown, range);
             });
         }
         navigation::navigate(ui, &response, &mut self.camera, self.diagonal_m);

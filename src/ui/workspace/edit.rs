@@ -88,6 +88,7 @@ impl Workspace {
             }
         }
         self.poll_propagation();
+        self.poll_damage();
     }
 
     /// Applies a gesture from the photo view.

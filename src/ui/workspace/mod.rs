@@ -6,6 +6,7 @@
 //! The editing logic lives in plain structs ([`Document`], [`UndoStack`],
 //! [`PromptSession`]); this module routes input to them and keeps the views in sync.
 
+mod damage;
 mod edit;
 mod persist;
 mod photo_pane;
@@ -13,10 +14,12 @@ mod propagation;
 mod save_state;
 mod segmentation;
 
+pub use damage::SideTab;
 pub use save_state::AUTOSAVE_EVERY;
 
 use std::sync::Arc;
 
+use super::damage_panel::DamagePanel;
 use super::image_view::ViewDecor;
 use super::image_view::overlay::{OverlayInput, compose};
 use super::jobs::loading::LoadedScene;
@@ -58,6 +61,8 @@ pub struct Workspace {
     photo: PhotoPane,
     segmentation: Segmentation,
     propagation: Propagation,
+    damage: DamagePanel,
+    side_tab: SideTab,
     view3d: View3d,
     maximized: Maximized,
     /// The last message for the status bar.
@@ -109,6 +114,8 @@ impl Workspace {
             photo,
             segmentation,
             propagation: Propagation::default(),
+            damage: DamagePanel::default(),
+            side_tab: SideTab::Annotate,
             maximized: Maximized::None,
             status,
         };
@@ -169,14 +176,21 @@ impl Workspace {
         self.save_state.is_dirty()
     }
 
-    /// Records a change (an edit, a new growth setting): the project is unsaved.
+    /// Records a change (an edit, a new growth setting): the project is unsaved, and a
+    /// damage review made before it may be out of date.
     pub fn mark_changed(&mut self) {
         self.save_state.mark_changed();
+        self.damage.stale = self.damage.result.is_some();
     }
 
     /// The cloud point seen at the pixel under the cursor in the photo (highlighted in 3D).
     pub fn hovered_photo_point(&self) -> Option<u32> {
         self.photo.hover_point
+    }
+
+    /// Where the 3D view's camera looks, world coordinates.
+    pub fn camera_target(&self) -> glam::DVec3 {
+        self.view3d.camera_target()
     }
 
     /// The camera frustum under the cursor in the 3D view.
@@ -327,6 +341,17 @@ impl Workspace {
     }
 
     fn side_panel(&mut self, ui: &mut egui::Ui) {
+        let mut tab = self.side_tab;
+        ui.horizontal(|ui| {
+            ui.selectable_value(&mut tab, SideTab::Annotate, "Annotate");
+            ui.selectable_value(&mut tab, SideTab::Damage, "Damage");
+        });
+        self.set_side_tab(tab);
+        ui.separator();
+        if self.side_tab == SideTab::Damage {
+            self.damage_tab(ui);
+            return;
+        }
         palette::ui(ui, &self.scene.labels, &mut self.segmentation.active_class);
         ui.separator();
         self.segmentation.tools.ui(ui);

@@ -207,6 +207,20 @@ impl SaveState {
         self.autosave.lock = None;
     }
 
+    /// Runs a write the user asked for (a damage export) in the background, unless another
+    /// write runs; the status line's message.
+    pub fn write_in_background(
+        &mut self,
+        what: String,
+        work: impl FnOnce() -> Result<String, String> + Send + 'static,
+        ctx: &egui::Context,
+    ) -> String {
+        if let Some(job) = &self.writing {
+            return format!("wait for the {} to finish", job.what);
+        }
+        self.start_writing(what, work, ctx)
+    }
+
     fn start_writing(
         &mut self,
         what: String,

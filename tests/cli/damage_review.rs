@@ -1,0 +1,297 @@
+//! The inspector's damage review from the command line, checked against the demo
+//! generator's merlon table (`gt/objects.csv`, computed from the merlons' geometry): other
+//! seeds, the same cloud exported +y up in centimetres into a folder holding only that
+//! cloud, and the HTML report (parsed by html5lib, rendered by headless Chromium).
+
+use std::path::{Path, PathBuf};
+
+use ashlar::demo::{DemoParams, generate};
+use ashlar::model::PointCloud;
+
+use crate::demo_scene::{demo_scene, read_csv};
+use crate::support::*;
+
+/// A demo scene of `seed` with few small photos (the damage review reads only the labelled
+/// cloud and the merlon table).
+fn seeded_demo(seed: u64) -> PathBuf {
+    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("ashlar-damage-seed-{seed}"));
+    let _ = std::fs::remove_dir_all(&out);
+    let params = DemoParams {
+        out: out.clone(),
+        points: 300_000,
+        images: 2,
+        width: 320,
+        height: 240,
+        seed,
+        contrast: ashlar::demo::Contrast::Normal,
+    };
+    generate(&params, &mut |_| {}).unwrap();
+    out
+}
+
+/// Rows of a damage CSV with their centroid mapped by `to_truth` into the demo's frame.
+struct Row {
+    fields: Vec<String>,
+    centroid: [f64; 3],
+}
+
+fn rows(table: &Path, to_truth: impl Fn([f64; 3]) -> [f64; 3]) -> Vec<Row> {
+    read_csv(table)[1..]
+        .iter()
+        .map(|r| Row {
+            fields: r.clone(),
+            centroid: to_truth([3, 4, 5].map(|i| r[i].parse::<f64>().unwrap())),
+        })
+        .collect()
+}
+
+fn plan_distance(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+
+/// Every merlon found once, grades equal, missing slots within 0.1 × the merlon width
+/// (0.8 m) in plan, reductions within 5 points of the truth (these 300 k-point clouds
+/// reach 3.6).
+fn check_against_truth(found: &[Row], scene: &Path) {
+    let truth = rows(&scene.join("gt/objects.csv"), |c| c);
+    let status = |r: &Row| r.fields[2].clone();
+    for kind in ["present", "missing"] {
+        let want = truth.iter().filter(|t| status(t) == kind).count();
+        let got = found.iter().filter(|r| status(r) == kind).count();
+        assert_eq!(got, want, "{kind} objects of {}", scene.display());
+    }
+    let mut matched = std::collections::HashSet::new();
+    for row in found {
+        let t = truth
+            .iter()
+            .filter(|t| status(t) == status(row))
+            .min_by(|a, b| {
+                plan_distance(a.centroid, row.centroid)
+                    .total_cmp(&plan_distance(b.centroid, row.centroid))
+            })
+            .unwrap();
+        let d = plan_distance(t.centroid, row.centroid);
+        assert!(
+            matched.insert(t.fields[0].clone()),
+            "slot {} found twice",
+            t.fields[0]
+        );
+        if status(row) == "missing" {
+            assert!(
+                d < 0.08,
+                "missing object {} is {d:.3} m from slot {}",
+                row.fields[0],
+                t.fields[0]
+            );
+            continue;
+        }
+        assert!(
+            d < 0.1,
+            "object {} is {d:.3} m from merlon {}",
+            row.fields[0],
+            t.fields[0]
+        );
+        let reduction: f64 = row.fields[8].parse().unwrap();
+        let truth_reduction: f64 = t.fields[8].parse().unwrap();
+        assert!(
+            (reduction - truth_reduction).abs() <= 5.0,
+            "object {}: reduction {reduction:.1} % vs true {truth_reduction:.1} %",
+            row.fields[0]
+        );
+        assert_eq!(row.fields[9], t.fields[9], "object {} grade", row.fields[0]);
+    }
+}
+
+fn damage(args: &[&str]) {
+    let run = ashlar(&[&["damage"], args].concat());
+    assert!(run.status.success(), "{}", stderr(&run));
+}
+
+#[test]
+fn labelled_clouds_of_other_seeds_grade_like_the_truth() {
+    let seeds: Vec<PathBuf> = vec![demo_scene().to_owned(), seeded_demo(3), seeded_demo(11)];
+    for scene in &seeds {
+        let dir = Scratch::new("damage-seeds");
+        let table = dir.path("damage.csv");
+        damage(&[
+            scene.to_str().unwrap(),
+            "--instances",
+            scene.join("gt/cloud_labels.ply").to_str().unwrap(),
+            "--out",
+            table.to_str().unwrap(),
+        ]);
+        check_against_truth(&rows(&table, |c| c), scene);
+    }
+}
+
+/// The demo's labelled cloud turned +y up and scaled to centimetres, as many scanners and
+/// engines export it: `(x, y, z) m → (x, z, −y) cm`.
+fn y_up_centimetres(cloud: &mut PointCloud) {
+    let world: Vec<[f64; 3]> = (0..cloud.len())
+        .map(|i| {
+            let p = cloud.world_position(i);
+            [100.0 * p.x, 100.0 * p.z, -100.0 * p.y]
+        })
+        .collect();
+    let moved = PointCloud::from_world_positions(&world);
+    cloud.origin = moved.origin;
+    cloud.positions = moved.positions;
+    if let Some(normals) = &mut cloud.normals {
+        for n in normals.iter_mut() {
+            *n = [n[0], n[2], -n[1]];
+        }
+    }
+}
+
+#[test]
+fn a_y_up_centimetre_cloud_alone_in_a_folder_grades_the_same() {
+    let labels = ashlar::model::LabelSet::heritage_default();
+    let mut cloud =
+        ashlar::io::read_point_cloud(&demo_scene().join("gt/cloud_labels.ply"), &labels).unwrap();
+    y_up_centimetres(&mut cloud);
+    let dir = Scratch::new("damage-y-up-cm");
+    let folder = dir.path("scan");
+    std::fs::create_dir_all(&folder).unwrap();
+    let moved = folder.join("merlons.ply");
+    ashlar::io::write_point_cloud(&moved, &cloud, &labels).unwrap();
+    let (table, json) = (dir.path("damage.csv"), dir.path("damage.json"));
+    damage(&[
+        folder.to_str().unwrap(),
+        "--instances",
+        moved.to_str().unwrap(),
+        "--unit",
+        "cm",
+        "--out",
+        table.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    let back = |c: [f64; 3]| [c[0] / 100.0, -c[2] / 100.0, c[1] / 100.0];
+    check_against_truth(&rows(&table, back), demo_scene());
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let up: Vec<f64> = report["up"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert!(up[1] > 0.999, "detected up {up:?}");
+    assert!(
+        report["up_source"]["detected"].is_object(),
+        "{}",
+        report["up_source"]
+    );
+    // Volumes are in m³ whatever the scene unit: each reference is near one of the
+    // demo's intact volumes (point volumes run up to ~15 % high on this cloud).
+    let truth_references: Vec<f64> = read_csv(&demo_scene().join("gt/objects.csv"))[1..]
+        .iter()
+        .filter_map(|r| r[7].parse().ok())
+        .collect();
+    for reference in report["references"].as_array().unwrap() {
+        let v = reference["volume_m3"].as_f64().unwrap();
+        assert!(
+            truth_references.iter().any(|t| (v / t - 1.0).abs() < 0.2),
+            "reference {v} m³ vs the demo's {truth_references:?} m³"
+        );
+    }
+}
+
+/// The Python of the test venv (html5lib): `$ASHLAR_PYTHON`, else `python3`.
+fn python() -> String {
+    std::env::var("ASHLAR_PYTHON").unwrap_or_else(|_| "python3".to_owned())
+}
+
+#[test]
+fn the_report_is_one_self_contained_page_a_browser_renders() {
+    let dir = Scratch::new("damage-report");
+    let (table, page) = (dir.path("damage.csv"), dir.path("report.html"));
+    damage(&[
+        demo_scene().to_str().unwrap(),
+        "--instances",
+        demo_scene().join("gt/cloud_labels.ply").to_str().unwrap(),
+        "--out",
+        table.to_str().unwrap(),
+        "--report",
+        page.to_str().unwrap(),
+    ]);
+    let found = rows(&table, |c| c);
+    let damaged = found
+        .iter()
+        .filter(|r| matches!(r.fields[9].as_str(), "moderate" | "severe"))
+        .count();
+    let present = found.iter().filter(|r| r.fields[2] == "present").count();
+    let missing = found.len() - present;
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(damaged > 0);
+    assert_eq!(
+        html.matches("<figure class=\"closeup\"><img").count(),
+        damaged,
+        "one close-up per damaged object"
+    );
+    assert_eq!(
+        html.matches("src=\"data:image/png;base64,").count(),
+        damaged
+    );
+    assert_eq!(
+        html.matches("<polygon class=\"object\"").count(),
+        present,
+        "every object on the plan"
+    );
+    assert_eq!(
+        html.matches("<circle class=\"missing\"").count(),
+        missing,
+        "every missing slot on the plan"
+    );
+    for external in ["http://", "https://", "<script", "<link"] {
+        let outside = html.replace("xmlns=\"http://www.w3.org/2000/svg\"", "");
+        assert!(
+            !outside.contains(external),
+            "the report refers outside itself: {external}"
+        );
+    }
+    // A strict HTML5 parse (html5lib raises on any parse error).
+    let parse = std::process::Command::new(python())
+        .args([
+            "-c",
+            "import sys, html5lib; html5lib.HTMLParser(strict=True).parse(open(sys.argv[1], 'rb'))",
+        ])
+        .arg(&page)
+        .output()
+        .expect("python runs");
+    assert!(
+        parse.status.success(),
+        "html5lib: {}",
+        String::from_utf8_lossy(&parse.stderr)
+    );
+    // Headless Chromium renders it without a network.
+    let shot = dir.path("report.png");
+    let chromium = std::process::Command::new("chromium")
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--window-size=1200,1600",
+        ])
+        .arg(format!("--screenshot={}", shot.display()))
+        .arg(format!("file://{}", page.display()))
+        .output()
+        .expect("chromium is installed by scripts/test.sh");
+    assert!(
+        chromium.status.success(),
+        "{}",
+        String::from_utf8_lossy(&chromium.stderr)
+    );
+    let picture = image::open(&shot).unwrap().to_rgb8();
+    let coloured = picture
+        .pixels()
+        .filter(|p| {
+            let [r, g, b] = p.0;
+            r.max(g).max(b) - r.min(g).min(b) > 80
+        })
+        .count();
+    assert!(
+        coloured > 2000,
+        "the rendered page shows the grade colours ({coloured} px)"
+    );
+}
