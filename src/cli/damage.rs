@@ -11,7 +11,7 @@ use nalgebra::Vector3;
 
 use crate::algo::damage::grades::{ANY_SHAPE, GradeParams, ShapeReference};
 use crate::algo::damage::object::{
-    ObjectGeometry, objects_from_point_labels, objects_from_triangle_labels,
+    ObjectGeometry, objects_from_point_instances, objects_from_triangle_labels,
 };
 use crate::algo::damage::pipeline::{MaskPipelineParams, MaskedView, mesh_objects_from_masks};
 use crate::algo::damage::shapes::ShapeParams;
@@ -19,7 +19,7 @@ use crate::algo::damage::{DamageParams, DamageReport, UpSource, assess_damage};
 use crate::export::damage_report::{ReportViews, write_damage_report};
 use crate::io::damage_table::{damage_csv, write_damage_csv, write_damage_json};
 use crate::io::masks::read_mask_dir;
-use crate::model::Scene;
+use crate::model::{PointCloud, Scene};
 
 /// Arguments of `ashlar damage`.
 #[derive(Debug, clap::Args)]
@@ -111,7 +111,7 @@ pub fn run(args: &DamageArgs) -> anyhow::Result<()> {
         _ => bail!("--up takes three numbers, e.g. 0,1,0"),
     };
     let scene = args.scene.load()?;
-    let objects = load_objects(args, &scene)?;
+    let (objects, instance_cloud) = load_objects(args, &scene)?;
     if objects.is_empty() {
         bail!("no objects: the instance labels are all zero");
     }
@@ -142,7 +142,7 @@ pub fn run(args: &DamageArgs) -> anyhow::Result<()> {
         write_damage_json(json, &report)?;
     }
     if let Some(path) = &args.report {
-        let views = report_views(&scene, args, &objects, &report)?;
+        let views = report_views(&scene, instance_cloud.as_ref(), &objects, &report);
         write_damage_report(path, &scene.name, &report, &objects, &views)?;
     }
     print!("{}", summary(&report));
@@ -153,36 +153,36 @@ pub fn run(args: &DamageArgs) -> anyhow::Result<()> {
 /// cloud (else the scene's cloud and mesh); without a renderer or adapter, the reason.
 fn report_views(
     scene: &Scene,
-    args: &DamageArgs,
+    instance_cloud: Option<&PointCloud>,
     objects: &[ObjectGeometry],
     report: &DamageReport,
-) -> anyhow::Result<ReportViews> {
+) -> ReportViews {
     #[cfg(feature = "gpu")]
     {
-        let cloud = match &args.instances {
-            Some(path) => Some(crate::io::read_point_cloud(path, &scene.labels)?),
-            None => None,
-        };
         let geometry = crate::render::DamageGeometry {
-            cloud: cloud.as_ref().or(scene.cloud.as_ref()),
+            cloud: instance_cloud.or(scene.cloud.as_ref()),
             mesh: scene.mesh.as_ref(),
         };
-        Ok(crate::render::report_closeups(&geometry, report, objects))
+        crate::render::report_closeups(&geometry, report, objects)
     }
     #[cfg(not(feature = "gpu"))]
     {
-        let _ = (scene, args, objects, report);
-        Ok(ReportViews::Unavailable(
-            "this build has no renderer (the gpu feature)".into(),
-        ))
+        let _ = (scene, instance_cloud, objects, report);
+        ReportViews::Unavailable("this build has no renderer (the gpu feature)".into())
     }
 }
 
-/// The objects named by whichever of `--instances`, `--mesh-labels`, `--masks` was given.
-fn load_objects(args: &DamageArgs, scene: &Scene) -> anyhow::Result<Vec<ObjectGeometry>> {
+/// The objects named by whichever of `--instances`, `--mesh-labels`, `--masks` was given,
+/// and for `--instances` the cloud with the ids of one object on several photos merged.
+fn load_objects(
+    args: &DamageArgs,
+    scene: &Scene,
+) -> anyhow::Result<(Vec<ObjectGeometry>, Option<PointCloud>)> {
     if let Some(path) = &args.instances {
-        let cloud = crate::io::read_point_cloud(path, &scene.labels)?;
-        return Ok(objects_from_point_labels(&cloud));
+        let mut cloud = crate::io::read_point_cloud(path, &scene.labels)?;
+        let (objects, merged) = objects_from_point_instances(&cloud, &cloud.labels.instance);
+        cloud.labels.instance = merged;
+        return Ok((objects, Some(cloud)));
     }
     if let Some(path) = &args.mesh_labels {
         let mesh = crate::io::read_mesh(path)?;
@@ -192,7 +192,7 @@ fn load_objects(args: &DamageArgs, scene: &Scene) -> anyhow::Result<Vec<ObjectGe
                 path.display()
             );
         }
-        return Ok(objects_from_triangle_labels(&mesh));
+        return Ok((objects_from_triangle_labels(&mesh), None));
     }
     let dir = args
         .masks
@@ -224,7 +224,7 @@ fn load_objects(args: &DamageArgs, scene: &Scene) -> anyhow::Result<Vec<ObjectGe
         })
         .collect();
     let result = mesh_objects_from_masks(mesh, &views, &MaskPipelineParams::default());
-    Ok(result.objects)
+    Ok((result.objects, None))
 }
 
 /// The table and the grade statistics (seed 000 Table 4) for the terminal.

@@ -3,7 +3,9 @@
 
 use nalgebra::Vector3;
 
-use super::fragments::{ElementSet, IntegrationResult};
+use super::fragments::{
+    ElementSet, Fragment, IntegrationParams, IntegrationResult, integrate_fragments,
+};
 use super::geometry::Plane;
 use crate::model::{Mesh, PointCloud};
 
@@ -99,16 +101,58 @@ pub fn objects_from_triangle_labels(mesh: &Mesh) -> Vec<ObjectGeometry> {
 
 /// One object per non-zero point instance of the cloud (ids = instance ids, ascending).
 pub fn objects_from_point_labels(cloud: &PointCloud) -> Vec<ObjectGeometry> {
-    objects_from_point_instances(cloud, &cloud.labels.instance)
-}
-
-/// One object per non-zero id of `instances` (one per point of `cloud`, e.g. the labels
-/// being edited in the app), ids ascending.
-pub fn objects_from_point_instances(cloud: &PointCloud, instances: &[u32]) -> Vec<ObjectGeometry> {
-    group_by_label(instances)
+    group_by_label(&cloud.labels.instance)
         .into_iter()
         .map(|(id, pts)| ObjectGeometry::from_cloud_points(cloud, id, &pts))
         .collect()
+}
+
+/// Objects from per-point instance ids, with the ids of one object on several photos
+/// merged: in the app every accepted mask gets a fresh id, so a merlon outlined on two
+/// photos leaves two ids on its points after fusion (one face each, the top mixed). The
+/// ids' point sets are integrated like the photos' fragments ([`super::fragments`]: box
+/// overlap, containment); an object keeps the smallest id it merged. Returns the objects
+/// (ids ascending) and the instance of every point after the merge.
+pub fn objects_from_point_instances(
+    cloud: &PointCloud,
+    instances: &[u32],
+) -> (Vec<ObjectGeometry>, Vec<u32>) {
+    let groups = group_by_label(instances);
+    let fragments: Vec<Fragment> = groups
+        .into_iter()
+        .enumerate()
+        .map(|(view, (instance, elements))| Fragment {
+            view,
+            instance,
+            elements,
+        })
+        .collect();
+    let integration = integrate_fragments(
+        &fragments,
+        &ElementSet::Points(cloud),
+        &IntegrationParams::default(),
+    );
+    let mut merged_instances = vec![0; instances.len()];
+    let mut objects: Vec<ObjectGeometry> = integration
+        .objects
+        .iter()
+        .map(|o| {
+            let id = o
+                .fragments
+                .iter()
+                .map(|&f| fragments[f].instance)
+                .min()
+                .unwrap_or(0);
+            for &e in &o.elements {
+                if let Some(slot) = merged_instances.get_mut(e as usize) {
+                    *slot = id;
+                }
+            }
+            ObjectGeometry::from_cloud_points(cloud, id, &o.elements)
+        })
+        .collect();
+    objects.sort_by_key(|o| o.id);
+    (objects, merged_instances)
 }
 
 /// Objects from integrated fragments, numbered 1, 2, … in the integration's order.

@@ -10,7 +10,8 @@ use super::fragments::{ElementSet, IntegrationParams, integrate_fragments};
 use super::grades::{Grade, ReferenceSource};
 use super::mesh_instances::{InstanceMaskView, MeshInstanceParams, mesh_fragments_from_masks};
 use super::object::{
-    objects_from_integration, objects_from_point_labels, objects_from_triangle_labels,
+    objects_from_integration, objects_from_point_instances, objects_from_point_labels,
+    objects_from_triangle_labels,
 };
 use super::pipeline::{MaskPipelineParams, MaskedView, mesh_objects_from_masks};
 use super::synthetic::{
@@ -298,6 +299,48 @@ fn a_labelled_cloud_grades_the_same_in_any_axis_and_unit() {
         );
         check_report_at(&moved, &report, scale, 5.0);
     }
+}
+
+/// The app gives every accepted mask a fresh instance id, so a merlon outlined on a photo
+/// from each side leaves two ids on its points after fusion: one face each, the top
+/// mixed. The ids merge back into one object per merlon, and the table is the truth's.
+#[test]
+fn one_merlon_outlined_on_two_photos_is_one_object() {
+    let wall = eroded_wall();
+    let mut cloud = wall.sampled_cloud(900.0, 7);
+    let truth_ids = cloud.labels.instance.clone();
+    let objects = objects_from_point_labels(&cloud);
+    let centres: std::collections::HashMap<u32, Vector3<f64>> = objects
+        .iter()
+        .map(|o| {
+            let n = o.positions().len() as f64;
+            (o.id, o.positions().iter().sum::<Vector3<f64>>() / n)
+        })
+        .collect();
+    let mut rng = crate::util::rng::SplitMix64::new(3);
+    for (i, &id) in truth_ids.iter().enumerate() {
+        if id == 0 {
+            continue;
+        }
+        // The wall runs along x (gently curved): a merlon's faces lie at ±y of its centre;
+        // both photos see the top (and the ends), whose points go either way.
+        let side = cloud.world_position(i).y - centres[&id].y;
+        if side > 0.19 || (side > -0.19 && rng.next_f64() < 0.5) {
+            cloud.labels.instance[i] = id + 1000;
+        }
+    }
+    assert_eq!(
+        objects_from_point_labels(&cloud).len(),
+        2 * objects.len(),
+        "each merlon carries two ids"
+    );
+    let (merged, instances) = objects_from_point_instances(&cloud, &cloud.labels.instance);
+    assert_eq!(merged.len(), objects.len(), "one object per merlon again");
+    assert_eq!(
+        instances, truth_ids,
+        "every point back on its merlon's smallest id"
+    );
+    check_report(&wall, &assess_damage(&merged, &DamageParams::default()));
 }
 
 /// An eroded member of a class of three is never its class's reference, whether the

@@ -1,5 +1,5 @@
-//! The damage review on a worker thread: objects from the cloud's current instance labels,
-//! then [`assess_damage`] (volumes, shape classes, grades, symmetry, missing objects). The
+//! The damage review on a worker thread: objects from the cloud's current instance labels
+//! (one object outlined on several photos merged), then [`assess_damage`] (volumes, shape classes, grades, symmetry, missing objects). The
 //! UI polls for the answer and shows which stage runs meanwhile.
 
 use std::sync::mpsc::{Receiver, TryRecvError, channel};
@@ -16,6 +16,8 @@ pub struct DamageRun {
     pub report: DamageReport,
     /// The objects, in the table's order of present rows.
     pub objects: Vec<ObjectGeometry>,
+    /// Each point's object id (the instance ids with those of one object merged).
+    pub instances: Vec<u32>,
 }
 
 /// One review in flight.
@@ -50,7 +52,7 @@ impl DamageJob {
                 let result = match &scene.cloud {
                     None => Err("the scene has no point cloud to review".to_owned()),
                     Some(cloud) => {
-                        let objects = objects_from_point_instances(cloud, &instances);
+                        let (objects, instances) = objects_from_point_instances(cloud, &instances);
                         if objects.is_empty() {
                             Err("no objects: accept object masks (e.g. merlons) on the \
                                  photos and propagate first"
@@ -58,7 +60,11 @@ impl DamageJob {
                         } else {
                             set_stage("measuring volumes, classes and symmetry");
                             let report = assess_damage(&objects, &params);
-                            Ok(Box::new(DamageRun { report, objects }))
+                            Ok(Box::new(DamageRun {
+                                report,
+                                objects,
+                                instances,
+                            }))
                         }
                     }
                 };

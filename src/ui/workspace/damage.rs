@@ -123,7 +123,7 @@ impl Workspace {
     fn refresh_damage_view(&mut self) {
         let shown = self.side_tab == SideTab::Damage && self.damage.color_by_grade;
         let review = self.damage.result.as_ref().filter(|_| shown);
-        let classes = review.map(|run| grade_classes(&self.doc.point_labels.instance, &run.report));
+        let classes = review.map(|run| grade_classes(&run.instances, &run.report));
         self.view3d
             .set_class_override(classes, &grade_palette(), &self.scene.labels);
         let markers = review.map_or_else(Vec::new, |run| self.damage_markers(&run.report));
@@ -220,7 +220,7 @@ impl Workspace {
         let report = run.report.clone();
         let objects = run.objects.clone();
         let scene = Arc::clone(&self.scene);
-        let instances = self.doc.point_labels.instance.clone();
+        let instances = run.instances.clone();
         let what = format!("damage export to {}", target.display());
         let work = move || {
             let written = match kind {
@@ -239,7 +239,7 @@ impl Workspace {
     }
 }
 
-/// Close-ups of the damaged objects on the scene's cloud with the edited instance labels.
+/// Close-ups of the damaged objects on the scene's cloud with the reviewed object ids.
 fn closeups(
     scene: &crate::model::Scene,
     instances: Vec<u32>,
