@@ -93,6 +93,11 @@ impl PointLabels {
             confidence: vec![0.0; len],
         }
     }
+
+    /// Whether any point has a class or an instance.
+    pub fn is_labeled(&self) -> bool {
+        self.class.iter().any(|&c| c != 0) || self.instance.iter().any(|&i| i != 0)
+    }
 }
 
 /// A point cloud with optional colours/normals, labels and preserved extra properties.

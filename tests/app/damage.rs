@@ -229,3 +229,69 @@ fn the_damage_tab_reviews_flies_to_objects_and_follows_the_reference() {
         .unwrap()
         .set_side_tab(SideTab::Annotate);
 }
+
+/// An inspector handed a labelled cloud alone (no photos, no project) opens its folder,
+/// and the Damage tab reviews the cloud's own instance labels exactly as the command line.
+#[test]
+fn a_labelled_cloud_alone_in_a_folder_is_reviewed_in_the_app() {
+    let dir = support::temp_dir("damage-cloud-only");
+    let demo = dir.join("demo");
+    ashlar::demo::generate(&support::tiny_demo(demo.clone()), &mut |_| {}).unwrap();
+    let scan = dir.join("scan");
+    std::fs::create_dir_all(&scan).unwrap();
+    std::fs::copy(demo.join("gt/cloud_labels.ply"), scan.join("merlons.ply")).unwrap();
+    let mut options = support::options(None);
+    options.open = Some(OpenRequest::Scene(scan.clone()));
+    let mut harness = support::harness(options);
+    run_until(&mut harness, "the cloud", Duration::from_secs(120), |app| {
+        app.workspace().is_some()
+    });
+    assert!(
+        harness
+            .state()
+            .workspace()
+            .unwrap()
+            .scene()
+            .images
+            .is_empty()
+    );
+    harness.get_by_label("Damage").click();
+    harness.run_steps(2);
+    harness.get_by_label("Run damage review").click();
+    harness.run_steps(2);
+    run_until(
+        &mut harness,
+        "the damage review",
+        Duration::from_secs(120),
+        |app| {
+            app.workspace()
+                .is_some_and(|w| w.damage().job.is_none() && w.damage().result.is_some())
+        },
+    );
+    let (app_csv, cli_csv) = (dir.join("app.csv"), dir.join("cli.csv"));
+    let ctx = harness.ctx.clone();
+    harness
+        .state_mut()
+        .workspace_mut()
+        .unwrap()
+        .export_damage_to(DamageExport::Csv, app_csv.clone(), &ctx);
+    wait_for_writes(&mut harness);
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_ashlar"))
+        .arg("damage")
+        .arg(&scan)
+        .arg("--instances")
+        .arg(scan.join("merlons.ply"))
+        .arg("--out")
+        .arg(&cli_csv)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert_eq!(
+        std::fs::read_to_string(&app_csv).unwrap(),
+        std::fs::read_to_string(&cli_csv).unwrap()
+    );
+}

@@ -103,10 +103,17 @@ impl Workspace {
         });
         let project_path = project.as_ref().and_then(|p| p.path.clone());
         let recovered = project.as_ref().and_then(|p| p.recovered.clone());
+        let mut doc = Document::new(scene.images.len(), points);
+        // An annotated cloud (e.g. a labelled scan handed over for review) opens with its
+        // labels; a project's labels replace them below.
+        if let Some(cloud) = scene.cloud.as_ref().filter(|c| c.labels.is_labeled()) {
+            doc.point_labels = cloud.labels.clone();
+            doc.next_instance = cloud.labels.instance.iter().max().map_or(1, |m| m + 1);
+        }
         let mut ws = Self {
             save_state: SaveState::new(autosave, recovered, project_path),
             source,
-            doc: Document::new(scene.images.len(), points),
+            doc,
             view3d,
             scene: Arc::new(scene),
             gsd_m,
