@@ -109,6 +109,8 @@ pub struct DamagePanel {
     pub result: Option<DamageRun>,
     /// The labels changed since the last review.
     pub stale: bool,
+    /// Whether the labels carry instances (`None`: not looked at since they changed).
+    pub has_objects: Option<bool>,
     /// The last failure.
     pub error: Option<String>,
     /// The object the view flew to.
@@ -130,6 +132,7 @@ impl Default for DamagePanel {
             job: None,
             result: None,
             stale: false,
+            has_objects: None,
             error: None,
             selected: None,
             sort: (Column::Id, true),

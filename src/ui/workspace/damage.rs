@@ -54,11 +54,12 @@ impl Workspace {
 
     /// The tab's panel and what its buttons ask for.
     pub(super) fn damage_tab(&mut self, ui: &mut egui::Ui) {
-        let can_run = self
-            .scene
-            .cloud
-            .as_ref()
-            .is_some_and(|_| self.doc.point_labels.instance.iter().any(|&i| i != 0));
+        // Scanning every point each frame would stall the UI on a large cloud: the answer
+        // is kept until the labels change.
+        let (scene, labels) = (&self.scene, &self.doc.point_labels);
+        let can_run = *self.damage.has_objects.get_or_insert_with(|| {
+            scene.cloud.is_some() && labels.instance.iter().any(|&i| i != 0)
+        });
         let colours_before = self.damage.color_by_grade;
         let action = self.damage.ui(ui, can_run);
         if self.damage.color_by_grade != colours_before {

@@ -188,6 +188,7 @@ impl Workspace {
     pub fn mark_changed(&mut self) {
         self.save_state.mark_changed();
         self.damage.stale = self.damage.result.is_some();
+        self.damage.has_objects = None;
     }
 
     /// The cloud point seen at the pixel under the cursor in the photo (highlighted in 3D).
