@@ -358,12 +358,14 @@ fn notes_and_parameters(h: &mut String, report: &DamageReport) {
     }
     for r in &report.references {
         let how = match &r.source {
-            ReferenceSource::Auto { .. } => "automatic: the median of the class's largest third",
-            ReferenceSource::Objects(_) => "chosen",
+            ReferenceSource::Auto { object_id } => {
+                format!("object {object_id}, the median of the class's largest third (automatic)")
+            }
+            ReferenceSource::Objects(_) => r.source.describe(),
         };
         row(
             &format!("reference of {}", escape(&r.shape)),
-            format!("{:.4} m³, {} ({how})", r.volume_m3, r.source.describe()),
+            format!("{:.4} m³: {how}", r.volume_m3),
         );
     }
     if let Some(w) = report.wall_width_m {

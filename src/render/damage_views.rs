@@ -151,8 +151,8 @@ pub fn render_damage_closeups(
         .collect()
 }
 
-/// The object surfaces as one mesh, triangles classed by grade, over the scene's mesh in
-/// grey (point objects become no triangles: they need the cloud).
+/// The object surfaces as one mesh, triangles classed by grade, over the rest of the
+/// scene's mesh in grey (point objects become no triangles: they need the cloud).
 fn surfaces_by_grade(
     objects: &[ObjectGeometry],
     report: &DamageReport,
@@ -164,9 +164,22 @@ fn surfaces_by_grade(
         ..Mesh::default()
     };
     if let Some(scene) = scene {
+        // The objects' triangles are copies of scene triangles: drawn twice they would
+        // z-fight, so the scene keeps only the triangles no object owns.
+        let key = |p: &Vector3<f64>| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()];
+        let owned: std::collections::HashSet<[u64; 3]> = objects
+            .iter()
+            .filter(|o| matches!(o.surface, ObjectSurface::Mesh { .. }))
+            .flat_map(|o| o.positions().iter().map(key))
+            .collect();
         mesh.positions.clone_from(&scene.positions);
-        mesh.triangles.clone_from(&scene.triangles);
-        mesh.triangle_class = vec![0; scene.triangles.len()];
+        for t in 0..scene.triangles.len() {
+            let corners = scene.triangle_world(t);
+            if !corners.iter().all(|c| owned.contains(&key(c))) {
+                mesh.triangles.push(scene.triangles[t]);
+                mesh.triangle_class.push(0);
+            }
+        }
     }
     for object in objects {
         let ObjectSurface::Mesh {

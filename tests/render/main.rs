@@ -4,6 +4,7 @@
 
 #![allow(clippy::unwrap_used)]
 
+mod damage_closeups;
 mod ground_truth;
 mod primitives;
 mod snapshots;
