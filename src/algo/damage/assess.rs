@@ -64,7 +64,7 @@ pub enum UpSource {
     Given,
     /// Detected from the objects, with the detector's score.
     Detected {
-        /// Median cap-minus-base coverage (see `up_axis`).
+        /// Median open-below score (see `up_axis`).
         score: f64,
     },
     /// Not detectable: world +z assumed.

@@ -10,12 +10,13 @@
 //! each occupied cell, the gap between the cell's lowest point and the object's lowest level
 //! counts for `a`, the gap between its highest point and the highest level against. Gaps,
 //! not point counts, so neither tessellation nor a face seen by fewer photos (sparser)
-//! tilts the score. The candidates are the world axes and
-//! the principal axes of the object centroids (a wall's rows span its along and across
-//! axes, so the third one is near up however the model is rotated), both signs; the best
-//! three are refined by a search in a 20° cone, and the highest median score wins if it
-//! clears [`MIN_SCORE`]. That rough direction is then squared to the objects' side faces
-//! (see `square_to_sides`), which stand vertical.
+//! tilts the score; objects are sampled at random (a stride over a mesh's vertices can land
+//! on one face). The candidates are the world axes and the principal axes of the object
+//! centroids (a wall's rows span its along and across axes, so the third one is near up
+//! however the model is rotated), both signs; the best three are refined by a search in a
+//! 20° cone, and the highest median score wins if it clears [`MIN_SCORE`]. That rough
+//! direction is then squared to the objects' side faces (see `square_to_sides`), which
+//! stand vertical.
 
 use nalgebra::Vector3;
 
@@ -39,7 +40,7 @@ pub const MIN_SCORE: f64 = 0.15;
 pub struct DetectedUp {
     /// Unit up vector.
     pub up: Vector3<f64>,
-    /// Median cap-minus-base coverage of the winner (0–1).
+    /// Median open-below score of the winner (0–1, see the module docs).
     pub score: f64,
     /// The best score of a candidate pointing elsewhere (more than 30° away).
     pub runner_up: f64,
@@ -93,7 +94,7 @@ pub fn detect_up(objects: &[&[Vector3<f64>]]) -> Option<DetectedUp> {
 const NORMAL_K: usize = 12;
 
 /// Up made exactly perpendicular to the objects' side faces, starting from a rough
-/// direction (the cap test's coverage steps are coarse): merlons stand vertical even on a
+/// direction (the open-below score is coarse, cell by cell): merlons stand vertical even on a
 /// sloped wall, so their faces' normals are horizontal. Per point a PCA normal (12
 /// neighbours); the normals within a shrinking angle of the rough horizontal plane (25°,
 /// 15°, 10°) give the tensor `Σ n nᵀ` whose least eigenvector is the new up. The rough
