@@ -37,7 +37,7 @@ fn main() -> anyhow::Result<()> {
     let truth = ashlar::io::ply::read_point_cloud(&dir.join("gt/cloud_labels.ply"))?
         .labels
         .class;
-    let masks = read_mask_dir(&dir.join("gt/masks"), &scene, &scene.labels)?;
+    let masks = read_mask_dir(&dir.join("gt/masks"), &scene, &scene.labels)?.masks;
     let mut params = PropagateParams {
         skip_growing: true,
         ..PropagateParams::default()

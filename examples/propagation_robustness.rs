@@ -60,7 +60,7 @@ fn main() -> anyhow::Result<()> {
             let truth = ashlar::io::ply::read_point_cloud(&dir.join("gt/cloud_labels.ply"))?
                 .labels
                 .class;
-            let masks = read_mask_dir(&dir.join("gt/masks"), &scene, &scene.labels)?;
+            let masks = read_mask_dir(&dir.join("gt/masks"), &scene, &scene.labels)?.masks;
             let sets = random_photo_sets(masks.len(), 3, triples, seed);
             let site = ashlar::demo::site::Site::build(seed);
             let counted: Vec<Vec<bool>> = sets

@@ -117,7 +117,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     };
     report.points = cloud.len();
     cloud.normals = None;
-    let mut masks = read_mask_dir(&dir.join("gt/masks"), &scene, &scene.labels)?;
+    let mut masks = read_mask_dir(&dir.join("gt/masks"), &scene, &scene.labels)?.masks;
     // Only the class masks are mapped; the instance masks would stay resident unused
     // (10 B/point for two 20 MP photos over 8 M points).
     for m in &mut masks {

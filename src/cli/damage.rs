@@ -204,7 +204,11 @@ fn load_objects(
             scene.source.display()
         );
     };
-    let masks = read_mask_dir(dir, scene, &scene.labels)?;
+    let folder = read_mask_dir(dir, scene, &scene.labels)?;
+    for warning in &folder.warnings {
+        eprintln!("warning: {warning}");
+    }
+    let masks = folder.masks;
     let instance_masks: Vec<(usize, Vec<u32>)> = masks
         .iter()
         .filter_map(|m| m.instances.as_ref().map(|i| (m.image, i.to_u32())))

@@ -122,7 +122,11 @@ pub fn run(args: &PropagateArgs) -> anyhow::Result<()> {
             scene.source.display()
         );
     };
-    let masks = read_mask_dir(&args.masks, &scene, &labels)?;
+    let folder = read_mask_dir(&args.masks, &scene, &labels)?;
+    for warning in &folder.warnings {
+        eprintln!("warning: {warning}");
+    }
+    let masks = folder.masks;
     let mut images = masked_images(&scene, &masks, true);
     mark_partial(&mut images, &scene, &masks, &args.partial)?;
     if images.is_empty() {

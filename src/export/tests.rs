@@ -75,7 +75,7 @@ fn exported_masks_read_back_equal() {
     let out = dir.join("masks");
     let files = export_project(&project, Some(&scene), ExportFormat::Masks, &out).unwrap();
     assert_eq!(files.len(), 3);
-    let back = read_mask_dir(&out, &scene, &project.labels).unwrap();
+    let back = read_mask_dir(&out, &scene, &project.labels).unwrap().masks;
     assert_eq!(back.len(), 2);
     for masks in &back {
         let stem = scene.images[masks.image].stem();

@@ -8,7 +8,7 @@ use image::codecs::png::PngEncoder;
 use image::{DynamicImage, ExtendedColorType, ImageEncoder, ImageReader};
 
 use super::{FormatError, write_atomically};
-use crate::model::Mask;
+use crate::model::{LabelSet, Mask};
 
 /// Writes a label image (row-major `width × height` ids), 8- or 16-bit as needed.
 pub fn write_label_png(
@@ -76,6 +76,60 @@ pub fn read_label_png(path: &Path) -> Result<(u32, u32, Vec<u16>), FormatError> 
         }
     };
     Ok((w, h, labels))
+}
+
+/// Reads a class mask PNG as `(width, height, class ids)`: 8- or 16-bit grey holds the
+/// ids; an RGB(A) mask in the palette's colours (as annotation tools export them) maps
+/// each colour to its class, black and fully transparent pixels to 0 (unlabeled). A colour
+/// no class has is an error naming it, its first pixel and the file.
+pub fn read_class_png(path: &Path, labels: &LabelSet) -> Result<(u32, u32, Vec<u16>), FormatError> {
+    let image = ImageReader::open(path)
+        .map_err(|e| FormatError::io(path, &e))?
+        .with_guessed_format()
+        .map_err(|e| FormatError::io(path, &e))?
+        .decode()
+        .map_err(|e| FormatError::file(path, format!("not a readable PNG: {e}")))?;
+    let (w, h) = (image.width(), image.height());
+    let rgba = match image {
+        DynamicImage::ImageLuma8(g) => {
+            return Ok((w, h, g.into_raw().into_iter().map(u16::from).collect()));
+        }
+        DynamicImage::ImageLuma16(g) => return Ok((w, h, g.into_raw())),
+        DynamicImage::ImageRgb8(_) | DynamicImage::ImageRgba8(_) => image.to_rgba8(),
+        other => {
+            return Err(FormatError::file(
+                path,
+                format!(
+                    "class masks must be 8- or 16-bit grey (class ids) or 8-bit RGB in the palette's colours, found {:?}",
+                    other.color()
+                ),
+            ));
+        }
+    };
+    let mut ids = Vec::with_capacity(rgba.len() / 4);
+    for (i, p) in rgba.pixels().enumerate() {
+        let [r, g, b, a] = p.0;
+        let id = if a == 0 || [r, g, b] == [0, 0, 0] {
+            Some(0)
+        } else {
+            labels
+                .classes
+                .iter()
+                .find(|c| c.color == [r, g, b])
+                .map(|c| c.id)
+        };
+        let Some(id) = id else {
+            let (col, row) = (i as u32 % w, i as u32 / w);
+            return Err(FormatError::file(
+                path,
+                format!(
+                    "pixel ({col}, {row}) has colour #{r:02x}{g:02x}{b:02x}, which is no class's colour in the palette"
+                ),
+            ));
+        };
+        ids.push(id);
+    }
+    Ok((w, h, ids))
 }
 
 /// Reads a mask PNG: inside where the value is non-zero, or equals `class` when given.

@@ -1,15 +1,17 @@
 //! Mask folders (SPEC §8): one PNG per image with the image's stem, pixel = class id
-//! (8- or 16-bit greyscale, 0 = unlabeled), and optional `instances/` PNGs of the same
-//! stems holding instance ids (0 = none).
+//! (8- or 16-bit greyscale, 0 = unlabeled, or RGB in the palette's colours), and optional
+//! `instances/` PNGs of the same stems holding instance ids (0 = none).
 //!
-//! Masks may exist for only some images (seed 002 labels a few). A mask without an image,
-//! of the wrong size, or with a class id the label set does not know is an error naming
-//! the file (and the first offending pixel).
+//! Masks may exist for only some images (seed 002 labels a few). A mask whose image the
+//! scene lacks (a photo the SfM did not register) is skipped with a warning; a mask of
+//! another size with the image's aspect ratio (e.g. exported at half size) is scaled to it
+//! (nearest neighbour) with a warning. Another aspect ratio, an unknown class id or colour
+//! is an error naming the file (and the first offending pixel).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use super::mask_png::read_label_png;
+use super::mask_png::{read_class_png, read_label_png};
 use super::{FormatError, extension};
 use crate::model::{LabelImage, LabelSet, Scene};
 
@@ -24,16 +26,31 @@ pub struct ImageMasks {
     pub instances: Option<LabelImage>,
 }
 
-/// Reads the masks folder for `scene`, in image order. Class ids are checked against `labels`.
+/// A masks folder as read: the masks in image order and what was skipped or scaled.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MaskFolder {
+    /// The masks, one entry per image that has any.
+    pub masks: Vec<ImageMasks>,
+    /// One line per skipped or scaled file, for the user.
+    pub warnings: Vec<String>,
+}
+
+/// Largest relative difference between a mask's and its image's aspect ratios that is
+/// still scaled rather than refused.
+const ASPECT_TOLERANCE: f64 = 0.01;
+
+/// Reads the masks folder for `scene` (see the module docs). Class ids are checked against
+/// `labels`, colour masks mapped through its colours.
 pub fn read_mask_dir(
     dir: &Path,
     scene: &Scene,
     labels: &LabelSet,
-) -> Result<Vec<ImageMasks>, FormatError> {
+) -> Result<MaskFolder, FormatError> {
     if !dir.is_dir() {
         return Err(FormatError::file(dir, "masks folder does not exist"));
     }
     let mut found: BTreeMap<usize, ImageMasks> = BTreeMap::new();
+    let mut warnings = Vec::new();
     for (path, is_instance) in png_files(dir)?.into_iter().map(|p| (p, false)).chain(
         png_files(&dir.join("instances"))
             .unwrap_or_default()
@@ -45,26 +62,51 @@ pub fn read_mask_dir(
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
         let Some(index) = scene.images.iter().position(|i| i.stem() == stem) else {
-            return Err(FormatError::file(
-                &path,
-                format!("mask has no image: the scene has no image with stem \"{stem}\""),
+            warnings.push(format!(
+                "{}: skipped, the scene has no image \"{stem}\" (a photo the SfM did not register?)",
+                path.display()
             ));
+            continue;
         };
-        let (width, height, values) = read_label_png(&path)?;
-        let mask = LabelImage {
+        let (width, height, values) = if is_instance {
+            read_label_png(&path)?
+        } else {
+            read_class_png(&path, labels)?
+        };
+        let mut mask = LabelImage {
             width,
             height,
             values,
         };
         let camera = &scene.images[index].camera;
         if (mask.width, mask.height) != (camera.width, camera.height) {
-            return Err(FormatError::file(
-                &path,
-                format!(
-                    "mask is {}×{} but image {} is {}×{}",
-                    mask.width, mask.height, scene.images[index].name, camera.width, camera.height
-                ),
+            let aspect = |w: u32, h: u32| f64::from(w) / f64::from(h.max(1));
+            let (a, b) = (
+                aspect(mask.width, mask.height),
+                aspect(camera.width, camera.height),
+            );
+            if mask.width == 0 || mask.height == 0 || (a / b - 1.0).abs() > ASPECT_TOLERANCE {
+                return Err(FormatError::file(
+                    &path,
+                    format!(
+                        "mask is {}×{} but image {} is {}×{}, another aspect ratio: not a mask of that photo",
+                        mask.width,
+                        mask.height,
+                        scene.images[index].name,
+                        camera.width,
+                        camera.height
+                    ),
+                ));
+            }
+            warnings.push(format!(
+                "{}: {}×{} scaled to its image's {}×{} (nearest neighbour)",
+                path.display(),
+                mask.width,
+                mask.height,
+                camera.width,
+                camera.height
             ));
+            mask = scale_nearest(&mask, camera.width, camera.height);
         }
         if !is_instance {
             check_classes(&path, &mask, labels)?;
@@ -80,7 +122,31 @@ pub fn read_mask_dir(
             entry.classes = Some(mask);
         }
     }
-    Ok(found.into_values().collect())
+    Ok(MaskFolder {
+        masks: found.into_values().collect(),
+        warnings,
+    })
+}
+
+/// `mask` resampled to `width × height`, each pixel taking the nearest source pixel's id
+/// (ids are labels: never blended).
+fn scale_nearest(mask: &LabelImage, width: u32, height: u32) -> LabelImage {
+    let source = |out: u32, from: u32, to: u32| {
+        (((f64::from(out) + 0.5) * f64::from(from) / f64::from(to)) as u32).min(from - 1)
+    };
+    let columns: Vec<usize> = (0..width)
+        .map(|x| source(x, mask.width, width) as usize)
+        .collect();
+    let mut values = Vec::with_capacity(width as usize * height as usize);
+    for y in 0..height {
+        let row = source(y, mask.height, height) as usize * mask.width as usize;
+        values.extend(columns.iter().map(|&x| mask.values[row + x]));
+    }
+    LabelImage {
+        width,
+        height,
+        values,
+    }
 }
 
 /// Checks that every pixel's class id is defined by `labels` (0 always is); the error

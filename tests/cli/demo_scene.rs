@@ -307,7 +307,9 @@ fn mesh_objects_from_masks_match_true_triangles() {
 
     let scene = load_scene(demo_scene(), &SceneOverrides::default()).unwrap();
     let mesh = scene.mesh.as_ref().unwrap();
-    let masks = read_mask_dir(&demo_scene().join("gt/masks"), &scene, &scene.labels).unwrap();
+    let masks = read_mask_dir(&demo_scene().join("gt/masks"), &scene, &scene.labels)
+        .unwrap()
+        .masks;
     let ids: Vec<(usize, Vec<u32>)> = masks
         .iter()
         .filter_map(|m| m.instances.as_ref().map(|i| (m.image, i.to_u32())))

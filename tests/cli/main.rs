@@ -8,5 +8,6 @@ mod demo_scene;
 mod export;
 mod info;
 mod laspy;
+mod mask_forms;
 mod segment_demo;
 mod support;

@@ -92,7 +92,9 @@ fn generated(mut params: DemoParams) -> (Scene, Vec<u16>, Vec<ImageMasks>) {
         .unwrap()
         .labels
         .class;
-    let masks = read_mask_dir(&dir.join("gt/masks"), &scene, &scene.labels).unwrap();
+    let masks = read_mask_dir(&dir.join("gt/masks"), &scene, &scene.labels)
+        .unwrap()
+        .masks;
     (scene, truth, masks)
 }
 
