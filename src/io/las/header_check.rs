@@ -1,6 +1,7 @@
 //! Checks of the raw public header block before the `las` crate sees the file, so a wrong
-//! signature, an unsupported version or a truncated file is reported with the byte where
-//! the problem lies, and the translation of the `las` crate's own errors.
+//! signature, an unsupported version, a truncated file or a LAZ point count no file of
+//! that size can hold is reported with the byte where the problem lies (and before any
+//! allocation sized by it), and the translation of the `las` crate's own errors.
 //!
 //! Offsets follow LAS 1.4 R15 Table 3: signature at 0, version at 24–25, header size at
 //! 94, offset to point data at 96, point format at 104, record length at 105, legacy point
@@ -11,6 +12,10 @@ use std::io::Read;
 use std::path::Path;
 
 use crate::io::FormatError;
+
+/// Most points a byte of LAZ point data can hold (a quarter bit each; LASzip takes bytes
+/// per point on real scans), the plausibility bound on a LAZ header's point count.
+const MAX_LAZ_POINTS_PER_BYTE: u64 = 32;
 
 /// Bytes of the public header block of LAS 1.`minor`.
 fn header_len(minor: u8) -> u64 {
@@ -81,7 +86,25 @@ pub fn check(path: &Path) -> Result<u64, FormatError> {
     } else {
         legacy_count
     };
-    if !is_compressed {
+    if is_compressed {
+        // LASzip needs more than a quarter bit per point (real scans take bytes): a header
+        // promising more points than that is corrupt, and must not size an allocation.
+        let compressed = file_len.saturating_sub(offset_to_points);
+        if count > compressed.saturating_mul(MAX_LAZ_POINTS_PER_BYTE) {
+            return Err(FormatError::byte(
+                path,
+                if minor >= 4 && legacy_count == 0 {
+                    247
+                } else {
+                    107
+                },
+                format!(
+                    "the header promises {count} points, more than {compressed} compressed \
+                     bytes can hold: the point count is corrupt"
+                ),
+            ));
+        }
+    } else {
         let end = count
             .checked_mul(record_len)
             .and_then(|n| n.checked_add(offset_to_points));

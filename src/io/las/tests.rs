@@ -207,6 +207,25 @@ fn truncated_laz_is_an_error_not_a_panic() {
     assert!(err.reason.contains("truncated or corrupt"), "{err}");
 }
 
+/// A LAZ header promising a trillion points in a few kilobytes is refused at the count's
+/// byte before anything is allocated for them.
+#[test]
+fn an_impossible_laz_point_count_is_refused_before_allocating() {
+    let (_, cloud) = sample_cloud(2000);
+    let good = temp("count.laz");
+    write_las(&good, &cloud, &LabelSet::heritage_default()).unwrap();
+    let mut bytes = std::fs::read(&good).unwrap();
+    // LAS 1.4: the legacy count at 107 is 0 for point format 6+, the 64-bit one at 247.
+    bytes[107..111].copy_from_slice(&0u32.to_le_bytes());
+    bytes[247..255].copy_from_slice(&1_000_000_000_000u64.to_le_bytes());
+    let bad = temp("count-bad.laz");
+    std::fs::write(&bad, &bytes).unwrap();
+    let err = read_las(&bad, &LabelSet::heritage_default()).unwrap_err();
+    assert!(err.reason.contains("1000000000000 points"), "{err}");
+    assert!(err.to_string().contains("247"), "{err}");
+    assert!(read_las(&good, &LabelSet::heritage_default()).is_ok());
+}
+
 #[test]
 fn eight_bit_colours_in_sixteen_bit_fields_are_detected() {
     let (world, mut cloud) = sample_cloud(3);
