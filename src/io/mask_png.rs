@@ -53,14 +53,19 @@ pub fn write_mask_png(path: &Path, mask: &Mask, value: u16) -> Result<(), Format
     write_label_png(path, mask.width(), mask.height(), &labels)
 }
 
-/// Reads an 8- or 16-bit grayscale label PNG as `(width, height, ids)`.
-pub fn read_label_png(path: &Path) -> Result<(u32, u32, Vec<u16>), FormatError> {
-    let image = ImageReader::open(path)
+/// Decodes a mask PNG, naming the file on failure.
+fn decode_png(path: &Path) -> Result<DynamicImage, FormatError> {
+    ImageReader::open(path)
         .map_err(|e| FormatError::io(path, &e))?
         .with_guessed_format()
         .map_err(|e| FormatError::io(path, &e))?
         .decode()
-        .map_err(|e| FormatError::file(path, format!("not a readable PNG: {e}")))?;
+        .map_err(|e| FormatError::file(path, format!("not a readable PNG: {e}")))
+}
+
+/// Reads an 8- or 16-bit grayscale label PNG as `(width, height, ids)`.
+pub fn read_label_png(path: &Path) -> Result<(u32, u32, Vec<u16>), FormatError> {
+    let image = decode_png(path)?;
     let (w, h) = (image.width(), image.height());
     let labels = match image {
         DynamicImage::ImageLuma8(g) => g.into_raw().into_iter().map(u16::from).collect(),
@@ -83,12 +88,7 @@ pub fn read_label_png(path: &Path) -> Result<(u32, u32, Vec<u16>), FormatError> 
 /// each colour to its class, black and fully transparent pixels to 0 (unlabeled). A colour
 /// no class has is an error naming it, its first pixel and the file.
 pub fn read_class_png(path: &Path, labels: &LabelSet) -> Result<(u32, u32, Vec<u16>), FormatError> {
-    let image = ImageReader::open(path)
-        .map_err(|e| FormatError::io(path, &e))?
-        .with_guessed_format()
-        .map_err(|e| FormatError::io(path, &e))?
-        .decode()
-        .map_err(|e| FormatError::file(path, format!("not a readable PNG: {e}")))?;
+    let image = decode_png(path)?;
     let (w, h) = (image.width(), image.height());
     let rgba = match image {
         DynamicImage::ImageLuma8(g) => {

@@ -56,6 +56,43 @@ fn outlined_project(demo: &Path, project: &Path) {
     ashlar::io::project::save_project(project, &p).unwrap();
 }
 
+/// The app's exported table `app_csv` equals `ashlar damage SCENE --instances CLOUD`'s.
+fn assert_same_as_cli(app_csv: &Path, scene: &Path, cloud: &Path, cli_csv: &Path) {
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_ashlar"))
+        .arg("damage")
+        .arg(scene)
+        .arg("--instances")
+        .arg(cloud)
+        .arg("--out")
+        .arg(cli_csv)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{stderr}");
+    assert_eq!(
+        std::fs::read_to_string(app_csv).unwrap(),
+        std::fs::read_to_string(cli_csv).unwrap(),
+        "the Damage tab's table is `ashlar damage`'s"
+    );
+}
+
+/// Opens the Damage tab, presses its run button and waits for the review.
+fn run_review(harness: &mut egui_kittest::Harness<'static, ashlar::ui::AshlarApp>) {
+    harness.get_by_label("Damage").click();
+    harness.run_steps(2);
+    harness.get_by_label("Run damage review").click();
+    harness.run_steps(2);
+    run_until(
+        harness,
+        "the damage review",
+        Duration::from_secs(120),
+        |app| {
+            app.workspace()
+                .is_some_and(|w| w.damage().job.is_none() && w.damage().result.is_some())
+        },
+    );
+}
+
 /// The Damage tab's last finished review.
 fn review<'h>(harness: &'h egui_kittest::Harness<'static, ashlar::ui::AshlarApp>) -> &'h DamageRun {
     let ws = harness.state().workspace().unwrap();
@@ -87,19 +124,7 @@ fn the_damage_tab_reviews_flies_to_objects_and_follows_the_reference() {
         Duration::from_secs(300),
         |app| app.workspace().is_some_and(|w| !w.propagation().running()),
     );
-    harness.get_by_label("Damage").click();
-    harness.run_steps(2);
-    harness.get_by_label("Run damage review").click();
-    harness.run_steps(2);
-    run_until(
-        &mut harness,
-        "the damage review",
-        Duration::from_secs(120),
-        |app| {
-            app.workspace()
-                .is_some_and(|w| w.damage().job.is_none() && w.damage().result.is_some())
-        },
-    );
+    run_review(&mut harness);
     let ws = harness.state().workspace().unwrap();
     assert_eq!(ws.damage().error, None);
     let report = ws.damage().result.as_ref().unwrap().report.clone();
@@ -122,25 +147,7 @@ fn the_damage_tab_reviews_flies_to_objects_and_follows_the_reference() {
         ws.export_to(ashlar::export::ExportFormat::Ply, ply.clone(), &ctx);
     }
     wait_for_writes(&mut harness);
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_ashlar"))
-        .arg("damage")
-        .arg(&demo)
-        .arg("--instances")
-        .arg(&ply)
-        .arg("--out")
-        .arg(&cli_csv)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    assert_eq!(
-        std::fs::read_to_string(&app_csv).unwrap(),
-        std::fs::read_to_string(&cli_csv).unwrap(),
-        "the Damage tab's table is `ashlar damage`'s"
-    );
+    assert_same_as_cli(&app_csv, &demo, &ply, &cli_csv);
 
     // A row click flies the 3D view to that object: the camera now looks inside its box.
     let run = review(&harness);
@@ -255,19 +262,7 @@ fn a_labelled_cloud_alone_in_a_folder_is_reviewed_in_the_app() {
             .images
             .is_empty()
     );
-    harness.get_by_label("Damage").click();
-    harness.run_steps(2);
-    harness.get_by_label("Run damage review").click();
-    harness.run_steps(2);
-    run_until(
-        &mut harness,
-        "the damage review",
-        Duration::from_secs(120),
-        |app| {
-            app.workspace()
-                .is_some_and(|w| w.damage().job.is_none() && w.damage().result.is_some())
-        },
-    );
+    run_review(&mut harness);
     let (app_csv, cli_csv) = (dir.join("app.csv"), dir.join("cli.csv"));
     let ctx = harness.ctx.clone();
     harness
@@ -276,22 +271,5 @@ fn a_labelled_cloud_alone_in_a_folder_is_reviewed_in_the_app() {
         .unwrap()
         .export_damage_to(DamageExport::Csv, app_csv.clone(), &ctx);
     wait_for_writes(&mut harness);
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_ashlar"))
-        .arg("damage")
-        .arg(&scan)
-        .arg("--instances")
-        .arg(scan.join("merlons.ply"))
-        .arg("--out")
-        .arg(&cli_csv)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    assert_eq!(
-        std::fs::read_to_string(&app_csv).unwrap(),
-        std::fs::read_to_string(&cli_csv).unwrap()
-    );
+    assert_same_as_cli(&app_csv, &scan, &scan.join("merlons.ply"), &cli_csv);
 }
