@@ -17,7 +17,7 @@ use nalgebra::{Vector2, Vector3};
 use crate::algo::damage::footprint::convex_hull;
 use crate::algo::damage::frame::WallFrame;
 use crate::algo::damage::geometry::random_subset;
-use crate::algo::damage::grades::{Grade, ReferenceSource};
+use crate::algo::damage::grades::{Grade, ReferenceSource, grade_color};
 use crate::algo::damage::{DamageReport, ObjectGeometry, ObjectStatus, UpSource};
 use crate::io::{FormatError, write_atomically};
 
@@ -92,7 +92,7 @@ fn hex(color: [u8; 3]) -> String {
 
 /// The colour of an optional grade (ungraded: blue-grey).
 fn grade_hex(grade: Option<Grade>) -> String {
-    hex(grade.map_or([96, 125, 139], Grade::color))
+    hex(grade_color(grade))
 }
 
 fn grade_name(grade: Option<Grade>) -> &'static str {

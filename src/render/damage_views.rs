@@ -14,7 +14,7 @@ use super::{
     ColorMode, GpuContext, MeshShading, PointSize, RenderError, Renderer, SceneRenderData,
     ViewCamera, ViewOptions, render_to_image,
 };
-use crate::algo::damage::grades::Grade;
+use crate::algo::damage::grades::{Grade, UNGRADED_COLOR};
 use crate::algo::damage::{DamageReport, ObjectGeometry, ObjectStatus, ObjectSurface};
 use crate::export::damage_report::ReportViews;
 use crate::model::{LabelClass, LabelSet, Mesh, PointCloud};
@@ -52,7 +52,7 @@ pub fn grade_palette() -> LabelSet {
     for (i, g) in Grade::ALL.iter().enumerate() {
         classes.push(class(1 + i as u16, g.as_str(), g.color()));
     }
-    classes.push(class(5, "ungraded", [96, 125, 139]));
+    classes.push(class(5, "ungraded", UNGRADED_COLOR));
     LabelSet { classes }
 }
 

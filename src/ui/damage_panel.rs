@@ -5,7 +5,9 @@
 
 use std::collections::BTreeMap;
 
-use crate::algo::damage::grades::{Grade, GradeParams, ReferenceSource, ShapeReference};
+use crate::algo::damage::grades::{
+    Grade, GradeParams, ReferenceSource, ShapeReference, grade_color,
+};
 use crate::algo::damage::shapes::ShapeParams;
 use crate::algo::damage::{DamageParams, DamageRow, ObjectStatus};
 
@@ -142,7 +144,7 @@ impl Default for DamagePanel {
 
 /// The egui colour of a grade (ungraded: blue-grey).
 pub fn grade_color32(grade: Option<Grade>) -> egui::Color32 {
-    let [r, g, b] = grade.map_or([96, 125, 139], Grade::color);
+    let [r, g, b] = grade_color(grade);
     egui::Color32::from_rgb(r, g, b)
 }
 

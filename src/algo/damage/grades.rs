@@ -55,6 +55,14 @@ impl Grade {
     }
 }
 
+/// The colour an ungraded (unmatched) object is shown in (sRGB, blue-grey).
+pub const UNGRADED_COLOR: [u8; 3] = [96, 125, 139];
+
+/// The colour of a grade, or of no grade ([`UNGRADED_COLOR`]).
+pub fn grade_color(grade: Option<Grade>) -> [u8; 3] {
+    grade.map_or(UNGRADED_COLOR, Grade::color)
+}
+
 /// A user-chosen reference for one shape class.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ShapeReference {

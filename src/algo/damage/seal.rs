@@ -165,14 +165,19 @@ pub fn fit_base_plane(
             None => break,
         }
     }
-    // A least-squares plane runs through the middle of the band; the base is its bottom
-    // (5th percentile, robust to a few low outliers). Boundary vertices on the base stay put.
-    let mut below: Vec<f64> = selected.iter().map(|p| plane.signed_distance(p)).collect();
+    // Boundary vertices on the base stay put.
+    Some(lowered_to_base(plane, &selected))
+}
+
+/// A least-squares plane runs through the middle of the points it was fitted to; the base
+/// is their bottom: the plane moved to their 5th percentile (robust to a few low outliers).
+fn lowered_to_base(mut plane: Plane, fitted: &[Vector3<f64>]) -> Plane {
+    let mut below: Vec<f64> = fitted.iter().map(|p| plane.signed_distance(p)).collect();
     below.sort_by(f64::total_cmp);
     if let Some(&q) = below.get(below.len() / 20) {
         plane.point += plane.normal * q;
     }
-    Some(plane)
+    plane
 }
 
 /// Cells across the longer side of a point object's footprint when looking for its rim.
@@ -270,12 +275,7 @@ pub fn point_base_plane(points: &[Vector3<f64>], up: &Vector3<f64>) -> Option<Pl
             None => break,
         }
     }
-    let mut below: Vec<f64> = kept.iter().map(|p| plane.signed_distance(p)).collect();
-    below.sort_by(f64::total_cmp);
-    if let Some(&q) = below.get(below.len() / 20) {
-        plane.point += plane.normal * q;
-    }
-    Some(plane)
+    Some(lowered_to_base(plane, &kept))
 }
 
 /// A plane fitted to the points, or a level plane through their mean when the fit is

@@ -343,6 +343,40 @@ fn one_merlon_outlined_on_two_photos_is_one_object() {
     check_report(&wall, &assess_damage(&merged, &DamageParams::default()));
 }
 
+/// Merlons labelled without their back faces (never seen from the walkway side) are open
+/// towards the back as well as below; up is still found, since the cut-off back is only
+/// one face while the open base spans the whole outline.
+#[test]
+fn up_is_found_on_merlons_labelled_without_their_back_faces() {
+    let wall = eroded_wall();
+    let cloud = wall.sampled_cloud(900.0, 7);
+    let without_backs: Vec<_> = objects_from_point_labels(&cloud)
+        .iter()
+        .map(|o| {
+            let n = o.positions().len() as f64;
+            let centre = o.positions().iter().sum::<Vector3<f64>>() / n;
+            let kept = o
+                .positions()
+                .iter()
+                .filter(|p| p.y - centre.y < 0.19)
+                .copied()
+                .collect();
+            super::object::ObjectGeometry {
+                surface: super::object::ObjectSurface::Points(kept),
+                ..o.clone()
+            }
+        })
+        .collect();
+    let report = assess_damage(&without_backs, &DamageParams::default());
+    assert!(
+        Vector3::from(report.up).dot(&Vector3::z()) > 0.999,
+        "{:?} ({:?})",
+        report.up,
+        report.up_source
+    );
+    assert!(matches!(report.up_source, UpSource::Detected { .. }));
+}
+
 /// An eroded member of a class of three is never its class's reference, whether the
 /// objects are mesh surfaces or points.
 #[test]
