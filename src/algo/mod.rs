@@ -10,6 +10,7 @@
 
 pub mod color;
 pub mod damage;
+pub mod evaluation;
 pub mod evidence;
 pub mod fusion;
 pub mod growing;

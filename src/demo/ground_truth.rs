@@ -135,6 +135,63 @@ pub fn objects_csv(truths: &[MerlonTruth]) -> String {
     out
 }
 
+/// The bounding box of every instance (merlon) seen in one photo, as a detector would
+/// report it: `(instance id, [x0, y0, x1, y1])` in pixels, the far edges exclusive,
+/// ascending by id.
+pub fn instance_boxes(instance: &[u16], width: usize) -> Vec<(u16, [usize; 4])> {
+    let mut boxes: std::collections::BTreeMap<u16, [usize; 4]> = Default::default();
+    for (i, &id) in instance.iter().enumerate() {
+        if id == 0 {
+            continue;
+        }
+        let (x, y) = (i % width, i / width);
+        let b = boxes.entry(id).or_insert([x, y, x + 1, y + 1]);
+        *b = [b[0].min(x), b[1].min(y), b[2].max(x + 1), b[3].max(y + 1)];
+    }
+    boxes.into_iter().collect()
+}
+
+/// What `gt/boxes.json` lists for one photo: its file name, width, height and
+/// [`instance_boxes`].
+pub type PhotoBoxes = (String, usize, usize, Vec<(u16, [usize; 4])>);
+
+/// `gt/boxes.json`: the merlons' boxes in every photo as COCO detections (`category_id`
+/// the merlon class), the input of `ashlar segment images --boxes`.
+pub fn boxes_coco(photos: &[PhotoBoxes]) -> Value {
+    let images: Vec<Value> = photos
+        .iter()
+        .enumerate()
+        .map(
+            |(k, (name, w, h, _))| json!({"id": k + 1, "file_name": name, "width": w, "height": h}),
+        )
+        .collect();
+    let annotations: Vec<Value> = photos
+        .iter()
+        .enumerate()
+        .flat_map(|(k, (_, _, _, boxes))| {
+            boxes.iter().map(move |(id, [x0, y0, x1, y1])| {
+                json!({
+                    "image_id": k + 1,
+                    "category_id": crate::model::labels::class_id::MERLON,
+                    "bbox": [x0, y0, x1 - x0, y1 - y0],
+                    "area": (x1 - x0) * (y1 - y0),
+                    "merlon": id,
+                })
+            })
+        })
+        .enumerate()
+        .map(|(n, mut a)| {
+            a["id"] = json!(n + 1);
+            a
+        })
+        .collect();
+    json!({
+        "images": images,
+        "annotations": annotations,
+        "categories": [{"id": crate::model::labels::class_id::MERLON, "name": "merlon"}],
+    })
+}
+
 /// `gt/objects.json`: the merlons plus everything else a test may want to know.
 pub fn objects_json(site: &Site, truths: &[MerlonTruth], image_names: &[String]) -> Value {
     let layout: &Layout = &site.layout;
@@ -206,6 +263,24 @@ pub fn objects_json(site: &Site, truths: &[MerlonTruth], image_names: &[String])
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Two instances in a 4 × 3 picture, boxes worked out by hand.
+    #[test]
+    fn instance_boxes_span_each_instance_and_are_exclusive_at_the_far_edge() {
+        #[rustfmt::skip]
+        let instance = [
+            0, 5, 5, 0,
+            0, 5, 0, 2,
+            0, 0, 0, 2,
+        ];
+        assert_eq!(
+            instance_boxes(&instance, 4),
+            vec![(2, [3, 1, 4, 3]), (5, [1, 0, 3, 2])]
+        );
+        let coco = boxes_coco(&[("a.jpg".into(), 4, 3, instance_boxes(&instance, 4))]);
+        assert_eq!(coco["annotations"][1]["bbox"], json!([1, 0, 2, 2]));
+        assert_eq!(coco["annotations"][1]["id"], 2);
+    }
 
     #[test]
     fn grades_follow_seed_000_thresholds() {

@@ -195,7 +195,7 @@ pub fn generate(
     report(progress, Stage::Mesh, 1, 1);
     lap(Stage::Mesh, &mut clock);
 
-    render_all(&site, &views, &images, &writer, progress)?;
+    let boxes = render_all(&site, &views, &images, &writer, progress)?;
     lap(Stage::Images, &mut clock);
 
     report(progress, Stage::Finishing, 0, 1);
@@ -205,6 +205,8 @@ pub fn generate(
     let json = ground_truth::objects_json(&site, &truths, &names);
     writer.write_text("gt/objects.json", &format!("{json:#}\n"))?;
     writer.write_text("gt/objects.csv", &ground_truth::objects_csv(&truths))?;
+    let boxes = ground_truth::boxes_coco(&boxes);
+    writer.write_text("gt/boxes.json", &format!("{boxes:#}\n"))?;
     writer.write_text("gt/README.txt", GT_README)?;
     writer.write_text("scene.json", &write::scene_manifest())?;
     let out = writer.finish()?;
@@ -221,24 +223,30 @@ pub fn generate(
     })
 }
 
-/// Renders every view while a second thread encodes the previous one.
+/// Renders every view while a second thread encodes the previous one; returns each photo's
+/// merlon boxes.
 fn render_all(
     site: &site::Site,
     views: &[cameras::View],
     images: &[crate::io::CalibratedImage],
     writer: &write::SceneWriter,
     progress: &mut dyn FnMut(Progress),
-) -> Result<(), DemoError> {
+) -> Result<Vec<ground_truth::PhotoBoxes>, DemoError> {
     let shadow = shadow::ShadowMap::new(&site.mesh, sun_direction());
     let mut maps: Vec<(CameraModel, RayMap)> = Vec::new();
     std::thread::scope(|scope| {
         let (tx, rx) = sync_channel::<(String, RenderedView)>(1);
-        let encoder = scope.spawn(move || -> Result<(), DemoError> {
-            for (stem, view) in rx {
-                writer.write_view(&stem, &view)?;
-            }
-            Ok(())
-        });
+        let encoder = scope.spawn(
+            move || -> Result<Vec<ground_truth::PhotoBoxes>, DemoError> {
+                let mut boxes = Vec::new();
+                for (stem, view) in rx {
+                    writer.write_view(&stem, &view)?;
+                    let found = ground_truth::instance_boxes(&view.instance, view.width);
+                    boxes.push((format!("{stem}.jpg"), view.width, view.height, found));
+                }
+                Ok(boxes)
+            },
+        );
         let total = views.len();
         let mut result = Ok(());
         for (k, view) in views.iter().enumerate() {
@@ -299,5 +307,5 @@ objects.json and objects.csv list every merlon slot: shape (convex or long_bar),
 or missing), centroid, true intact volume, true volume after erosion, reduction against the \
 intact volume of its shape, damage grade (<30 % none_slight, 30-60 % moderate, >60 % severe, \
 missing = destroyed) and the merlon opposite it; for missing merlons the centroid is where the \
-intact merlon stood. objects.json also describes the anomaly patches, the wall and the bridge.
+intact merlon stood. objects.json also describes the anomaly patches, the wall and the bridge. boxes.json lists the bounding box of every merlon in every photo as COCO detections (category merlon), as a detector would give them to `ashlar segment images --boxes gt/boxes.json`.
 ";

@@ -10,7 +10,8 @@
 //! `scene.json`, `images/IMG_0001.jpg…`, `cameras.json`, `sparse/0/{cameras,images,points3D}.txt`,
 //! `cloud.ply` (label columns all zero), `mesh.glb` (triangle labels in extras),
 //! `gt/masks/NAME.png` (8-bit class ids), `gt/masks/instances/NAME.png` (16-bit instance
-//! ids), `gt/cloud_labels.ply`, `gt/objects.json`, `gt/objects.csv`, `gt/README.txt`.
+//! ids), `gt/cloud_labels.ply`, `gt/objects.json`, `gt/objects.csv`, `gt/boxes.json`,
+//! `gt/README.txt`.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};

@@ -14,6 +14,7 @@ use std::path::Path;
 use image::RgbaImage;
 use nalgebra::{Vector2, Vector3};
 
+use super::html::{escape, hex, page_start};
 use crate::algo::damage::footprint::convex_hull;
 use crate::algo::damage::frame::WallFrame;
 use crate::algo::damage::geometry::random_subset;
@@ -56,12 +57,7 @@ pub fn damage_report_html(
     views: &ReportViews,
 ) -> Result<String, image::ImageError> {
     let mut h = String::with_capacity(64 * 1024);
-    let title = format!("Damage review — {}", escape(scene_name));
-    let _ = write!(
-        h,
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
-         <title>{title}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n<h1>{title}</h1>\n"
-    );
+    h.push_str(&page_start(&format!("Damage review — {scene_name}")));
     statistics(&mut h, report);
     plan(&mut h, report, objects);
     table(&mut h, report);
@@ -69,25 +65,6 @@ pub fn damage_report_html(
     notes_and_parameters(&mut h, report);
     h.push_str("</body>\n</html>\n");
     Ok(h)
-}
-
-const STYLE: &str = "body{font-family:sans-serif;margin:2em;color:#222;max-width:1100px}\
-table{border-collapse:collapse;margin:0.5em 0 1.5em}\
-td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}\
-th{background:#eee}td.l,th.l{text-align:left}\
-.sw{display:inline-block;width:0.9em;height:0.9em;border:1px solid #555;margin-right:0.4em;vertical-align:-0.1em}\
-figure{display:inline-block;margin:0 1em 1em 0}figcaption{font-size:90%}\
-svg{border:1px solid #ccc;background:#fafafa}";
-
-fn escape(text: &str) -> String {
-    text.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
-
-fn hex(color: [u8; 3]) -> String {
-    format!("#{:02x}{:02x}{:02x}", color[0], color[1], color[2])
 }
 
 /// The colour of an optional grade (ungraded: blue-grey).

@@ -1,6 +1,7 @@
 //! Exporting a project (SPEC §2 export, §8 `ashlar export`): the annotated cloud as PLY
 //! or LAS 1.4, one cloud per class, the masks as a `--masks` folder, and COCO JSON; and the
-//! damage review's HTML report ([`damage_report`]).
+//! damage review's and the evaluation's HTML reports ([`damage_report`],
+//! [`evaluation_report`]).
 //!
 //! Cloud exports put the project's point labels on the scene's cloud (same points, same
 //! order) and write it with [`crate::io::write_point_cloud`], so they follow the same
@@ -9,6 +10,8 @@
 
 pub mod coco;
 pub mod damage_report;
+pub mod evaluation_report;
+pub mod html;
 pub mod masks;
 pub mod split;
 

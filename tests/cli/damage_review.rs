@@ -5,7 +5,11 @@
 
 use std::path::{Path, PathBuf};
 
+use ashlar::algo::damage::grades::Grade;
+use ashlar::algo::damage::{DamageRow, ObjectStatus};
+use ashlar::algo::evaluation::damage::{ErrorStats, evaluate_damage};
 use ashlar::demo::{DemoParams, generate};
+use ashlar::io::damage_table::read_damage_csv;
 use ashlar::model::PointCloud;
 
 use crate::demo_scene::{demo_scene, read_csv};
@@ -29,77 +33,56 @@ fn seeded_demo(seed: u64) -> PathBuf {
     out
 }
 
-/// Rows of a damage CSV with their centroid mapped by `to_truth` into the demo's frame.
-struct Row {
-    fields: Vec<String>,
-    centroid: [f64; 3],
+/// The rows of a damage CSV with their centroids mapped by `to_truth` into the demo's frame.
+fn rows(table: &Path, to_truth: impl Fn([f64; 3]) -> [f64; 3]) -> Vec<DamageRow> {
+    let mut rows = read_damage_csv(table).unwrap();
+    for r in &mut rows {
+        r.centroid = to_truth(r.centroid);
+    }
+    rows
 }
 
-fn rows(table: &Path, to_truth: impl Fn([f64; 3]) -> [f64; 3]) -> Vec<Row> {
-    read_csv(table)[1..]
-        .iter()
-        .map(|r| Row {
-            fields: r.clone(),
-            centroid: to_truth([3, 4, 5].map(|i| r[i].parse::<f64>().unwrap())),
-        })
-        .collect()
+/// `rows` seen from above (centroid heights set to 0): objects are located in plan, where
+/// seed 000 locates them.
+fn in_plan(mut rows: Vec<DamageRow>) -> Vec<DamageRow> {
+    for r in &mut rows {
+        r.centroid[2] = 0.0;
+    }
+    rows
 }
 
-fn plan_distance(a: [f64; 3], b: [f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
-}
-
-/// Every merlon found once, grades equal, missing slots within 0.1 × the merlon width
-/// (0.8 m) in plan, reductions within 5 points of the truth (these 300 k-point clouds
+/// Through `ashlar evaluate`'s library code, in plan: every merlon and missing slot found
+/// once, grades equal, present merlons within 0.1 m and missing slots within 0.1 × the
+/// merlon width (0.8 m) of the truth, reductions within 5 points (these 300 k-point clouds
 /// reach 3.6).
-fn check_against_truth(found: &[Row], scene: &Path) {
-    let truth = rows(&scene.join("gt/objects.csv"), |c| c);
-    let status = |r: &Row| r.fields[2].clone();
-    for kind in ["present", "missing"] {
-        let want = truth.iter().filter(|t| status(t) == kind).count();
-        let got = found.iter().filter(|r| status(r) == kind).count();
-        assert_eq!(got, want, "{kind} objects of {}", scene.display());
-    }
-    let mut matched = std::collections::HashSet::new();
-    for row in found {
-        let t = truth
-            .iter()
-            .filter(|t| status(t) == status(row))
-            .min_by(|a, b| {
-                plan_distance(a.centroid, row.centroid)
-                    .total_cmp(&plan_distance(b.centroid, row.centroid))
-            })
-            .unwrap();
-        let d = plan_distance(t.centroid, row.centroid);
-        assert!(
-            matched.insert(t.fields[0].clone()),
-            "slot {} found twice",
-            t.fields[0]
-        );
-        if status(row) == "missing" {
-            assert!(
-                d < 0.08,
-                "missing object {} is {d:.3} m from slot {}",
-                row.fields[0],
-                t.fields[0]
-            );
-            continue;
-        }
-        assert!(
-            d < 0.1,
-            "object {} is {d:.3} m from merlon {}",
-            row.fields[0],
-            t.fields[0]
-        );
-        let reduction: f64 = row.fields[8].parse().unwrap();
-        let truth_reduction: f64 = t.fields[8].parse().unwrap();
-        assert!(
-            (reduction - truth_reduction).abs() <= 5.0,
-            "object {}: reduction {reduction:.1} % vs true {truth_reduction:.1} %",
-            row.fields[0]
-        );
-        assert_eq!(row.fields[9], t.fields[9], "object {} grade", row.fields[0]);
-    }
+fn check_against_truth(found: Vec<DamageRow>, scene: &Path) {
+    let truth = read_damage_csv(&scene.join("gt/objects.csv")).unwrap();
+    let e = evaluate_damage(&in_plan(found), &in_plan(truth), None);
+    let at = scene.display();
+    assert_eq!(
+        e.objects.matched, e.objects.true_objects,
+        "{at}: {:?}",
+        e.pairs
+    );
+    assert_eq!(e.objects.matched, e.objects.predicted_objects, "{at}");
+    assert_eq!(e.grade.accuracy, 1.0, "{at}: {:?}", e.grade.confusion);
+    assert_eq!(e.missing.found, e.missing.true_missing, "{at}");
+    let worst = |s: &Option<ErrorStats>| s.as_ref().map_or(0.0, |s| s.max);
+    assert!(
+        worst(&e.localization_error) < 0.1,
+        "{at}: {:?}",
+        e.localization_error
+    );
+    assert!(
+        worst(&e.missing.localization_error) < 0.08,
+        "{at}: {:?}",
+        e.missing.localization_error
+    );
+    assert!(
+        worst(&e.volume_reduction_error) <= 5.0,
+        "{at}: {:?}",
+        e.volume_reduction_error
+    );
 }
 
 fn damage(args: &[&str]) {
@@ -120,7 +103,7 @@ fn labelled_clouds_of_other_seeds_grade_like_the_truth() {
             "--out",
             table.to_str().unwrap(),
         ]);
-        check_against_truth(&rows(&table, |c| c), scene);
+        check_against_truth(rows(&table, |c| c), scene);
     }
 }
 
@@ -167,7 +150,7 @@ fn a_y_up_centimetre_cloud_alone_in_a_folder_grades_the_same() {
         json.to_str().unwrap(),
     ]);
     let back = |c: [f64; 3]| [c[0] / 100.0, -c[2] / 100.0, c[1] / 100.0];
-    check_against_truth(&rows(&table, back), demo_scene());
+    check_against_truth(rows(&table, back), demo_scene());
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let up: Vec<f64> = report["up"]
@@ -218,9 +201,12 @@ fn the_report_is_one_self_contained_page_a_browser_renders() {
     let found = rows(&table, |c| c);
     let damaged = found
         .iter()
-        .filter(|r| matches!(r.fields[9].as_str(), "moderate" | "severe"))
+        .filter(|r| matches!(r.grade, Some(Grade::Moderate | Grade::Severe)))
         .count();
-    let present = found.iter().filter(|r| r.fields[2] == "present").count();
+    let present = found
+        .iter()
+        .filter(|r| r.status == ObjectStatus::Present)
+        .count();
     let missing = found.len() - present;
     let html = std::fs::read_to_string(&page).unwrap();
     assert!(damaged > 0);

@@ -4,9 +4,11 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+use ashlar::algo::evaluation::damage::{ErrorStats, evaluate_damage};
 use ashlar::algo::metrics::ClassCounts;
 use ashlar::demo::robustness::ANOMALIES;
 use ashlar::demo::{DemoParams, generate};
+use ashlar::io::damage_table::read_damage_csv;
 use ashlar::model::labels::class_id;
 
 use crate::support::*;
@@ -216,63 +218,45 @@ fn damage_from_instance_masks_matches_ground_truth() {
         table.to_str().unwrap(),
     ]);
     assert!(run.status.success(), "{}", stderr(&run));
-    let rows = read_csv(&table);
-    let truth = read_csv(&demo_scene().join("gt/objects.csv"));
-    assert_eq!(rows[0][..11], truth[0][..11], "SPEC §8 column order");
-    let (present, missing): (Vec<_>, Vec<_>) = rows[1..].iter().partition(|r| r[2] == "present");
-    let truth_present: Vec<_> = truth[1..].iter().filter(|r| r[2] == "present").collect();
-    let truth_missing: Vec<_> = truth[1..].iter().filter(|r| r[2] == "missing").collect();
-    assert_eq!(
-        present.len(),
-        truth_present.len(),
-        "every merlon found, nothing extra"
-    );
-    assert_eq!(
-        missing.len(),
-        truth_missing.len(),
-        "every missing merlon found"
-    );
-    let xyz = |r: &Vec<String>| [3, 4, 5].map(|i| r[i].parse::<f64>().unwrap());
-    let nearest = |r: &Vec<String>, candidates: &[&Vec<String>]| -> (f64, Vec<String>) {
-        let p = xyz(r);
-        candidates
-            .iter()
-            .map(|t| {
-                let q = xyz(t);
-                (
-                    ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt(),
-                    (*t).clone(),
-                )
-            })
-            .min_by(|a, b| a.0.total_cmp(&b.0))
-            .unwrap()
+    let header = read_csv(&table).remove(0);
+    let truth_header = read_csv(&demo_scene().join("gt/objects.csv")).remove(0);
+    assert_eq!(header[..], truth_header[..11], "SPEC §8 column order");
+    // Through `ashlar evaluate`'s library code, in plan (seed 000 locates objects from
+    // above): every merlon and missing slot found once with the true grade, present
+    // merlons within 0.1 m, missing ones within 0.1 × the merlon width (0.8 m),
+    // reductions within 3 points (measured 0.5, BENCHMARKS.md "Damage").
+    let in_plan = |path: &Path| {
+        let mut rows = read_damage_csv(path).unwrap();
+        for r in &mut rows {
+            r.centroid[2] = 0.0;
+        }
+        rows
     };
-    for row in &present {
-        let (distance, t) = nearest(row, &truth_present);
-        assert!(
-            distance < 0.1,
-            "object {} is {distance:.3} m from any true merlon",
-            row[0]
-        );
-        let reduction: f64 = row[8].parse().unwrap();
-        let true_reduction: f64 = t[8].parse().unwrap();
-        assert!(
-            (reduction - true_reduction).abs() <= 3.0,
-            "object {}: reduction {reduction:.1} % vs true {true_reduction:.1} %",
-            row[0]
-        );
-        assert_eq!(row[9], t[9], "object {} grade", row[0]);
-    }
-    // Missing merlons (one-sided and both-sided) within 0.1 × merlon width in plan.
-    for row in &missing {
-        let (distance, t) = nearest(row, &truth_missing);
-        assert!(
-            distance < 0.1 * 0.8,
-            "missing object {} is {distance:.3} m from true slot {}",
-            row[0],
-            t[0]
-        );
-    }
+    let e = evaluate_damage(
+        &in_plan(&table),
+        &in_plan(&demo_scene().join("gt/objects.csv")),
+        None,
+    );
+    assert_eq!(e.objects.matched, e.objects.true_objects, "{:?}", e.pairs);
+    assert_eq!(e.objects.matched, e.objects.predicted_objects);
+    assert_eq!(e.grade.accuracy, 1.0, "{:?}", e.grade.confusion);
+    assert_eq!(e.missing.found, e.missing.true_missing);
+    let worst = |s: &Option<ErrorStats>| s.as_ref().map_or(0.0, |s| s.max);
+    assert!(
+        worst(&e.localization_error) < 0.1,
+        "{:?}",
+        e.localization_error
+    );
+    assert!(
+        worst(&e.missing.localization_error) < 0.1 * 0.8,
+        "{:?}",
+        e.missing.localization_error
+    );
+    assert!(
+        worst(&e.volume_reduction_error) <= 3.0,
+        "{:?}",
+        e.volume_reduction_error
+    );
 }
 
 /// A small CSV reader for the damage tables (no quoted fields occur there).

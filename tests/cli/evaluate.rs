@@ -190,15 +190,294 @@ fn clouds_of_other_points_and_other_inputs_are_refused_clearly() {
         stderr(&run)
     );
 
-    let csv = dir.write("damage.csv", "object_id,shape\n");
-    let (run, _) = evaluate(&dir, &csv, &truth_path);
+    let table = dir.write("damage.csv", format!("{DAMAGE_HEADER}\n"));
+    let (run, _) = evaluate(&dir, &table, &truth_path);
     assert!(!run.status.success());
     assert!(
-        stderr(&run).contains("damage.csv") && stderr(&run).contains("not implemented yet"),
+        stderr(&run).contains("damage.csv is a damage table")
+            && stderr(&run).contains("is an annotated cloud"),
         "{}",
         stderr(&run)
     );
     assert!(!dir.path("evaluation.json").exists(), "nothing written");
+}
+
+const DAMAGE_HEADER: &str = "object_id,shape,status,centroid_x,centroid_y,centroid_z,volume_m3,\
+                             reference_volume_m3,volume_reduction_pct,grade,paired_with";
+
+/// A hand-worked pair of damage tables, the expected numbers worked out below. True slots
+/// 2 m apart (so objects match within 1 m); the prediction, in another row order, with a
+/// quoted shape name and no volumes where it did not measure:
+/// - slot 1 (12 % none_slight) found 0.3 m off as 10 % none_slight: right, error 2 points;
+/// - slot 2 (70 % severe) found 0.4 m off as 45 % moderate: wrong, error 25 points;
+/// - slot 3 (missing) found missing 0.5 m off: right;
+/// - slot 4 (missing) predicted present, ungraded (its shape had no reference), 0.1 m off:
+///   wrong, no reduction to compare;
+/// - slot 5 (5 % none_slight) not found; prediction 9 stands 3 m from any slot.
+///
+/// Grade accuracy 2/5; objects matched 4 of 5 true and 4 of 5 predicted; reduction
+/// errors 2 and 25 (mean 13.5, max 25); present localization 0.3 and 0.4 (mean 0.35);
+/// missing: 2 true, 1 predicted missing, 1 found at 0.5.
+fn damage_tables(dir: &Scratch) -> (std::path::PathBuf, std::path::PathBuf) {
+    let truth = dir.write(
+        "truth.csv",
+        format!(
+            "{DAMAGE_HEADER},side\n\
+             1,convex,present,0,0,0,0.88,1,12,none_slight,,outer\n\
+             2,convex,present,2,0,0,0.3,1,70,severe,,outer\n\
+             3,convex,missing,4,0,0,,,,destroyed,,outer\n\
+             4,convex,missing,6,0,0,,,,destroyed,,outer\n\
+             5,convex,present,8,0,0,0.95,1,5,none_slight,,outer\n"
+        ),
+    );
+    let prediction = dir.write(
+        "prediction.csv",
+        format!(
+            "{DAMAGE_HEADER}\n\
+             8,\"long, bar\",present,6,0.1,0,0.7,,,,\n\
+             6,convex,present,2,0.4,0,0.55,1,45,moderate,7\n\
+             5,convex,present,0,0,0.3,0.9,1,10,none_slight,\n\
+             7,convex,missing,4.3,0.4,0,,,,destroyed,6\n\
+             9,convex,present,11,0,0,1,1,0,none_slight,\n"
+        ),
+    );
+    (prediction, truth)
+}
+
+#[test]
+fn damage_metrics_equal_the_hand_worked_numbers() {
+    let dir = Scratch::new("evaluate-damage");
+    let (prediction, truth) = damage_tables(&dir);
+    let (run, got) = evaluate(&dir, &prediction, &truth);
+    assert!(run.status.success(), "{}", stderr(&run));
+    assert_eq!(got["kind"], "damage");
+    assert!(
+        close(&got["match_distance"], 1.0),
+        "{}",
+        got["match_distance"]
+    );
+    let objects = &got["objects"];
+    assert_eq!(objects["matched"], 4);
+    assert!(close(&objects["precision"], 0.8) && close(&objects["recall"], 0.8));
+    assert!(close(&got["grade"]["accuracy"], 0.4));
+    let labels: Vec<&str> = got["grade"]["labels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|l| l.as_str().unwrap())
+        .collect();
+    let cell = |t: &str, p: &str| {
+        let at = |l: &str| labels.iter().position(|&x| x == l).unwrap();
+        got["grade"]["confusion"][at(t)][at(p)].as_u64().unwrap()
+    };
+    assert_eq!(cell("none_slight", "none_slight"), 1);
+    assert_eq!(cell("severe", "moderate"), 1);
+    assert_eq!(cell("destroyed", "destroyed"), 1);
+    assert_eq!(cell("destroyed", "ungraded"), 1);
+    assert_eq!(cell("none_slight", "no_object"), 1);
+    assert_eq!(cell("no_object", "none_slight"), 1);
+    let total: u64 = got["grade"]["confusion"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|r| r.as_array().unwrap())
+        .map(|n| n.as_u64().unwrap())
+        .sum();
+    assert_eq!(total, 6, "5 true objects and 1 unmatched prediction");
+    let reduction = &got["volume_reduction_error"];
+    assert_eq!(reduction["objects"], 2);
+    assert!(close(&reduction["mean"], 13.5) && close(&reduction["max"], 25.0));
+    let placed = &got["localization_error"];
+    assert!(close(&placed["mean"], 0.35) && close(&placed["max"], 0.4));
+    let missing = &got["missing"];
+    assert_eq!(
+        (
+            &missing["true_missing"],
+            &missing["predicted_missing"],
+            &missing["found"]
+        ),
+        (&Value::from(2), &Value::from(1), &Value::from(1))
+    );
+    assert!(close(&missing["localization_error"]["max"], 0.5));
+    assert_eq!(got["unmatched_predictions"], serde_json::json!([9]));
+    assert_eq!(got["pairs"][4]["predicted_grade"], "no_object");
+    // The terminal table: one line per true grade, aligned, with its share right.
+    let table = stdout(&run);
+    assert!(table.contains("grade accuracy 0.400"), "{table}");
+    let severe = table.lines().find(|l| l.starts_with("severe")).unwrap();
+    assert!(severe.ends_with("0.000"), "{severe}");
+
+    // A stricter match distance leaves slot 3's missing object (0.5 m off) unmatched.
+    let json = dir.path("strict.json");
+    let run = ashlar(&[
+        "evaluate",
+        prediction.to_str().unwrap(),
+        "--truth",
+        truth.to_str().unwrap(),
+        "--match-distance",
+        "0.45",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let strict: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(strict["objects"]["matched"], 3);
+    assert_eq!(strict["missing"]["found"], 0);
+}
+
+#[test]
+fn tables_with_other_columns_or_bad_values_are_refused_with_line_and_column() {
+    let dir = Scratch::new("evaluate-damage-errors");
+    let (prediction, truth) = damage_tables(&dir);
+    let other = dir.write("other.csv", "id,x,y,z,volume\n1,0,0,0,1\n");
+    let (run, _) = evaluate(&dir, &other, &truth);
+    assert!(!run.status.success());
+    let message = stderr(&run);
+    assert!(
+        message.contains("other.csv:1:") && message.contains("column 1 is `id`"),
+        "{message}"
+    );
+    let text = std::fs::read_to_string(&prediction).unwrap();
+    let bad = dir.write("bad.csv", text.replace("moderate", "medium"));
+    let (run, _) = evaluate(&dir, &bad, &truth);
+    assert!(!run.status.success());
+    let message = stderr(&run);
+    assert!(
+        message.contains("bad.csv:3:") && message.contains("column grade: `medium`"),
+        "{message}"
+    );
+    let (run, _) = evaluate(&dir, &prediction, &dir.path("nowhere.csv"));
+    assert!(!run.status.success());
+    assert!(stderr(&run).contains("nowhere.csv"), "{}", stderr(&run));
+    assert!(!dir.path("evaluation.json").exists(), "nothing written");
+}
+
+/// Parses `page` with html5lib in strict mode, renders it with headless Chromium, and
+/// returns the screenshot.
+fn check_page(dir: &Scratch, page: &std::path::Path) -> image::RgbImage {
+    let html = std::fs::read_to_string(page).unwrap();
+    let outside = html.replace("xmlns=\"http://www.w3.org/2000/svg\"", "");
+    for external in ["http://", "https://", "<script", "<link"] {
+        assert!(
+            !outside.contains(external),
+            "the report refers outside itself: {external}"
+        );
+    }
+    let python = std::env::var("ASHLAR_PYTHON").unwrap_or_else(|_| "python3".to_owned());
+    let parse = std::process::Command::new(python)
+        .args([
+            "-c",
+            "import sys, html5lib; html5lib.HTMLParser(strict=True).parse(open(sys.argv[1], 'rb'))",
+        ])
+        .arg(page)
+        .output()
+        .expect("python runs");
+    assert!(parse.status.success(), "html5lib: {}", stderr(&parse));
+    let shot = dir.path("report.png");
+    let chromium = std::process::Command::new("chromium")
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--window-size=1000,1400",
+        ])
+        .arg(format!("--screenshot={}", shot.display()))
+        .arg(format!("file://{}", page.display()))
+        .output()
+        .expect("chromium is installed by scripts/test.sh");
+    assert!(chromium.status.success(), "{}", stderr(&chromium));
+    image::open(&shot).unwrap().to_rgb8()
+}
+
+/// Pixels of the confusion matrix's fully shaded cells (the darkest blue of the report).
+fn dark_blue_pixels(shot: &image::RgbImage) -> usize {
+    shot.pixels()
+        .filter(|p| {
+            let [r, g, b] = p.0;
+            r < 60 && g < 100 && b > 130
+        })
+        .count()
+}
+
+#[test]
+fn reports_are_self_contained_pages_with_the_matrix_and_the_bars() {
+    let dir = Scratch::new("evaluate-reports");
+    let (prediction, truth) = clouds();
+    let (prediction, truth) = (
+        write(&dir, "prediction.ply", &prediction),
+        write(&dir, "truth.ply", &truth),
+    );
+    let page = dir.path("clouds.html");
+    let (run, got) = {
+        let json = dir.path("clouds.json");
+        let run = ashlar(&[
+            "evaluate",
+            prediction.to_str().unwrap(),
+            "--truth",
+            truth.to_str().unwrap(),
+            "--json",
+            json.to_str().unwrap(),
+            "--report",
+            page.to_str().unwrap(),
+        ]);
+        assert!(run.status.success(), "{}", stderr(&run));
+        let value: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        (run, value)
+    };
+    assert!(stdout(&run).contains("clouds.html"));
+    let html = std::fs::read_to_string(&page).unwrap();
+    let n = got["confusion_classes"].as_array().unwrap().len();
+    assert_eq!(
+        html.matches("<rect class=\"cell\"").count(),
+        n * n,
+        "one cell per pair of classes"
+    );
+    let classes = got["classes"].as_array().unwrap();
+    assert_eq!(
+        html.matches("<rect class=\"bar\"").count(),
+        3 * classes.len(),
+        "IoU, precision, recall per class"
+    );
+    for class in classes {
+        let line = format!("{:.3}", class["iou"].as_f64().unwrap());
+        assert!(html.contains(&line), "the page shows IoU {line}");
+    }
+    let shot = check_page(&dir, &page);
+    assert!(
+        dark_blue_pixels(&shot) > 2000,
+        "the matrix is drawn ({} px)",
+        dark_blue_pixels(&shot)
+    );
+
+    let (prediction, truth) = damage_tables(&dir);
+    let page = dir.path("damage.html");
+    let run = ashlar(&[
+        "evaluate",
+        prediction.to_str().unwrap(),
+        "--truth",
+        truth.to_str().unwrap(),
+        "--report",
+        page.to_str().unwrap(),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert_eq!(
+        html.matches("<rect class=\"cell\"").count(),
+        36,
+        "the 6 × 6 grade matrix"
+    );
+    // Slots 1, 2 and 5 have a reduction on either side: two bars each.
+    assert_eq!(html.matches("<rect class=\"bar\"").count(), 6);
+    assert!(
+        html.contains("<td>0.400</td>"),
+        "the grade accuracy is on the page"
+    );
+    let shot = check_page(&dir, &page);
+    assert!(
+        dark_blue_pixels(&shot) > 2000,
+        "the matrix is drawn ({} px)",
+        dark_blue_pixels(&shot)
+    );
 }
 
 /// Writes a class mask (and an instance mask) of `key` into the masks folder `dir`.

@@ -132,6 +132,35 @@ fn the_scene_folder_has_the_documented_layout_and_reads_back() {
     ));
     assert_eq!(csv.lines().count(), 1 + 24);
     assert!(out.join("gt/objects.json").exists() && out.join("gt/README.txt").exists());
+    // The detector boxes, read as `ashlar segment --boxes` reads them, are the tight boxes of
+    // the merlons' instance pixels (the far edges exclusive).
+    let boxes = ashlar::io::detections::read_coco_boxes(&out.join("gt/boxes.json")).unwrap();
+    for k in 1..=3 {
+        let stem = format!("IMG_{k:04}");
+        let inst = image::open(out.join(format!("gt/masks/instances/{stem}.png")))
+            .unwrap()
+            .to_luma16();
+        let mut tight: std::collections::BTreeMap<u16, [u32; 4]> = Default::default();
+        for (x, y, p) in inst.enumerate_pixels() {
+            if p.0[0] != 0 {
+                let b = tight.entry(p.0[0]).or_insert([x, y, x + 1, y + 1]);
+                *b = [b[0].min(x), b[1].min(y), b[2].max(x + 1), b[3].max(y + 1)];
+            }
+        }
+        let mut listed: Vec<[u32; 4]> = boxes
+            .get(&format!("{stem}.jpg"))
+            .map_or(&[][..], Vec::as_slice)
+            .iter()
+            .map(|d| {
+                assert_eq!(d.class, u32::from(ashlar::model::labels::class_id::MERLON));
+                d.bbox.map(|v| v as u32)
+            })
+            .collect();
+        let mut want: Vec<[u32; 4]> = tight.into_values().collect();
+        listed.sort_unstable();
+        want.sort_unstable();
+        assert_eq!(listed, want, "{stem}");
+    }
     // Nothing left beside the scene.
     let parent = out.parent().unwrap();
     let name = out.file_name().unwrap().to_string_lossy().into_owned();
