@@ -42,22 +42,13 @@ fn rows(table: &Path, to_truth: impl Fn([f64; 3]) -> [f64; 3]) -> Vec<DamageRow>
     rows
 }
 
-/// `rows` seen from above (centroid heights set to 0): objects are located in plan, where
-/// seed 000 locates them.
-fn in_plan(mut rows: Vec<DamageRow>) -> Vec<DamageRow> {
-    for r in &mut rows {
-        r.centroid[2] = 0.0;
-    }
-    rows
-}
-
-/// Through `ashlar evaluate`'s library code, in plan: every merlon and missing slot found
-/// once, grades equal, present merlons within 0.1 m and missing slots within 0.1 × the
-/// merlon width (0.8 m) of the truth, reductions within 5 points (these 300 k-point clouds
-/// reach 3.6).
+/// Through `ashlar evaluate`'s library code: every merlon and missing slot found once,
+/// grades equal, present merlons within 0.1 m and missing slots (where an intact merlon's
+/// centroid would be) within 0.1 × the merlon width (0.8 m) of the truth in 3D,
+/// reductions within 5 points (these 300 k-point clouds reach 3.6).
 fn check_against_truth(found: Vec<DamageRow>, scene: &Path) {
     let truth = read_damage_csv(&scene.join("gt/objects.csv")).unwrap();
-    let e = evaluate_damage(&in_plan(found), &in_plan(truth), None);
+    let e = evaluate_damage(&found, &truth, None);
     let at = scene.display();
     assert_eq!(
         e.objects.matched, e.objects.true_objects,

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use ashlar::algo::evaluation::damage::{ErrorStats, evaluate_damage};
-use ashlar::algo::metrics::ClassCounts;
+use ashlar::algo::metrics::{ClassCounts, ObjectScores};
 use ashlar::demo::robustness::ANOMALIES;
 use ashlar::demo::{DemoParams, generate};
 use ashlar::io::damage_table::read_damage_csv;
@@ -221,20 +221,13 @@ fn damage_from_instance_masks_matches_ground_truth() {
     let header = read_csv(&table).remove(0);
     let truth_header = read_csv(&demo_scene().join("gt/objects.csv")).remove(0);
     assert_eq!(header[..], truth_header[..11], "SPEC §8 column order");
-    // Through `ashlar evaluate`'s library code, in plan (seed 000 locates objects from
-    // above): every merlon and missing slot found once with the true grade, present
-    // merlons within 0.1 m, missing ones within 0.1 × the merlon width (0.8 m),
-    // reductions within 3 points (measured 0.5, BENCHMARKS.md "Damage").
-    let in_plan = |path: &Path| {
-        let mut rows = read_damage_csv(path).unwrap();
-        for r in &mut rows {
-            r.centroid[2] = 0.0;
-        }
-        rows
-    };
+    // Through `ashlar evaluate`'s library code: every merlon and missing slot found once
+    // with the true grade, present merlons within 0.1 m, missing ones within 0.1 × the
+    // merlon width (0.8 m) in 3D, reductions within 3 points (measured 0.5, BENCHMARKS.md
+    // "Damage").
     let e = evaluate_damage(
-        &in_plan(&table),
-        &in_plan(&demo_scene().join("gt/objects.csv")),
+        &read_damage_csv(&table).unwrap(),
+        &read_damage_csv(&demo_scene().join("gt/objects.csv")).unwrap(),
         None,
     );
     assert_eq!(e.objects.matched, e.objects.true_objects, "{:?}", e.pairs);
@@ -308,24 +301,27 @@ fn mesh_objects_from_masks_match_true_triangles() {
         seen.extend(buffer.ids.iter().copied().filter(|&t| t != NO_TRIANGLE));
         seen.extend(buffer.subpixel_samples.iter().map(|&(t, _)| t));
     }
-    let mut ious = Vec::new();
-    for id in &truth_ids {
-        let truth: std::collections::HashSet<u32> = (0..mesh.triangles.len() as u32)
-            .filter(|&t| mesh.triangle_instance[t as usize] == *id && seen.contains(&t))
-            .collect();
-        let best = found
-            .integration
-            .objects
-            .iter()
-            .map(|o| {
-                let object: std::collections::HashSet<u32> = o.elements.iter().copied().collect();
-                let inter = object.intersection(&truth).count();
-                let union = object.union(&truth).count();
-                inter as f64 / union.max(1) as f64
-            })
-            .fold(0.0, f64::max);
-        ious.push(best);
+    // Per triangle: its object (index + 1) and its true merlon where a photo sees it; each
+    // merlon's best IoU through the crate's one object-matching implementation.
+    let mut predicted = vec![0u32; mesh.triangles.len()];
+    for (k, o) in found.integration.objects.iter().enumerate() {
+        for &t in &o.elements {
+            assert_eq!(predicted[t as usize], 0, "triangle {t} in two objects");
+            predicted[t as usize] = k as u32 + 1;
+        }
     }
+    let truth: Vec<u32> = (0..mesh.triangles.len())
+        .map(|t| {
+            if seen.contains(&(t as u32)) {
+                mesh.triangle_instance[t]
+            } else {
+                0
+            }
+        })
+        .collect();
+    let scores = ObjectScores::of(&predicted, &truth, 0.5);
+    let ious: Vec<f64> = scores.objects.iter().map(|&(_, iou, _)| iou).collect();
+    assert_eq!(ious.len(), truth_ids.len(), "every merlon scored");
     let miou = ious.iter().sum::<f64>() / ious.len() as f64;
     println!("mesh object IoUs {ious:.3?}, mIoU {miou:.3}");
     assert_eq!(

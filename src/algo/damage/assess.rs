@@ -12,8 +12,8 @@ use serde::{Deserialize, Serialize};
 use super::footprint::footprint;
 use super::geometry::random_subset;
 use super::grades::{
-    Grade, GradeParams, GradeStatistics, ReferenceVolume, grade_for, grade_statistics,
-    reference_volumes, volume_reduction_pct,
+    Grade, GradeParams, GradeStatistics, ReferenceSource, ReferenceVolume, grade_for,
+    grade_statistics, reference_volumes, volume_reduction_pct,
 };
 use super::missing::MissingSource;
 use super::object::ObjectGeometry;
@@ -277,6 +277,35 @@ fn object_shapes(
     shapes
 }
 
+/// Per object, the centroid height above the base of its shape class's reference objects
+/// (their mean): how high an intact member's centroid stands. `None` for an object of no
+/// class or whose reference has no measured height.
+fn intact_heights(
+    report: &DamageReport,
+    objects: &[&ObjectGeometry],
+    measured: &[ObjectMeasurement],
+    shapes: &[String],
+) -> Vec<Option<f64>> {
+    let height_of = |id: u32| {
+        objects
+            .iter()
+            .position(|o| o.id == id)
+            .and_then(|k| measured[k].centroid_height_m)
+    };
+    shapes
+        .iter()
+        .map(|shape| {
+            let reference = report.references.iter().find(|r| r.shape == *shape)?;
+            let ids = match &reference.source {
+                ReferenceSource::Auto { object_id } => vec![*object_id],
+                ReferenceSource::Objects(ids) => ids.clone(),
+            };
+            let heights: Vec<f64> = ids.into_iter().filter_map(height_of).collect();
+            (!heights.is_empty()).then(|| heights.iter().sum::<f64>() / heights.len() as f64)
+        })
+        .collect()
+}
+
 fn add_symmetry(
     report: &mut DamageReport,
     objects: &[&ObjectGeometry],
@@ -284,13 +313,16 @@ fn add_symmetry(
     shapes: &[String],
     params: &SymmetryParams,
 ) {
+    let intact = intact_heights(report, objects, measured, shapes);
     let inputs: Vec<SymmetryObject> = objects
         .iter()
         .zip(measured)
-        .map(|(o, m)| SymmetryObject {
+        .zip(intact)
+        .map(|((o, m), intact_height_m)| SymmetryObject {
             centroid: m.volume.centroid,
             points: random_subset(o.positions(), SYMMETRY_SAMPLES),
             centroid_height_m: m.centroid_height_m,
+            intact_height_m,
         })
         .collect();
     let sym = analyze_symmetry(&inputs, params);

@@ -3,15 +3,17 @@
 //! - *Mirrored*: a single object (no partner) implies a missing one opposite: the centroid
 //!   `P` reflected through its foot point `F` on the symmetry surface, `M = 2F − P`. It is
 //!   skipped when an object of the other side already spans `M` along the tangent (a partner
-//!   that merely failed the overlap test). Rows of different shapes have different centroid
-//!   heights, so by default `M` is raised or lowered by the difference between the median
-//!   centroid height (above the base) of the two nearest objects on `M`'s side and that of
-//!   the single object.
+//!   that merely failed the overlap test). A missing object's centroid is where an intact
+//!   one's would be, and the two rows may differ in shape and base height, so by default
+//!   `M`'s height is taken from the two nearest objects on `M`'s side, linear along the
+//!   wall through their *intact* centroid heights (each one's base plus the centroid height
+//!   of its class reference), not through their own centroids, which erosion lowers.
 //! - *Both sides missing* (beyond the paper, which notes this case as a limitation): on each
 //!   side the present and mirrored positions are sorted along the wall; consecutive distances
 //!   larger than `gap_factor` × their median hide `round(d / median) − 1` objects, placed
-//!   evenly in `s` and `z`, with the across offset of that side's facade plus the
-//!   interpolated residual of the two neighbours.
+//!   evenly in `s` and in height between the neighbours' intact centroid heights (their own
+//!   centroids' without the height correction), with the across offset of that side's
+//!   facade plus the interpolated residual of the two neighbours.
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -96,15 +98,9 @@ pub(crate) fn locate_missing(
         }
         let nearest = nearest_on_side(local, sides, target, m.x, 2);
         if params.adjust_height
-            && let Some(own) = local[i].centroid_height_m
+            && let Some(z) = intact_z_along(local, &nearest, m.x)
         {
-            let heights: Vec<f64> = nearest
-                .iter()
-                .filter_map(|&j| local[j].centroid_height_m)
-                .collect();
-            if let Some(h) = median(&heights) {
-                m.z += h - own;
-            }
+            m.z = z;
         }
         found.push((
             target,
@@ -121,7 +117,7 @@ pub(crate) fn locate_missing(
                 side,
                 &found,
                 &facades[side_index(side)],
-                params.gap_factor,
+                params,
             );
             found.extend(gaps);
         }
@@ -146,6 +142,24 @@ fn side_index(side: Side) -> usize {
     match side {
         Side::Left => 0,
         Side::Right => 1,
+    }
+}
+
+/// The intact centroid height at along-wall coordinate `s`, linear in `s` through the
+/// [`LocalObject::intact_z`] of `objects` (one: its height; none: `None`).
+fn intact_z_along(local: &[LocalObject], objects: &[usize], s: f64) -> Option<f64> {
+    match objects {
+        [] => None,
+        [j] => Some(local[*j].intact_z()),
+        [j, k, ..] => {
+            let (a, b) = (&local[*j], &local[*k]);
+            let span = b.centroid.x - a.centroid.x;
+            if span.abs() < 1e-9 {
+                return Some(0.5 * (a.intact_z() + b.intact_z()));
+            }
+            let f = (s - a.centroid.x) / span;
+            Some(a.intact_z() + f * (b.intact_z() - a.intact_z()))
+        }
     }
 }
 
@@ -175,11 +189,22 @@ fn spacing_gaps(
     side: Side,
     mirrored: &[(Side, Vector3<f64>, Option<usize>, MissingSource)],
     facade: &Quadric,
-    gap_factor: f64,
+    params: &MissingParams,
 ) -> Vec<(Side, Vector3<f64>, Option<usize>, MissingSource)> {
+    let height = |o: &LocalObject| {
+        if params.adjust_height {
+            o.intact_z()
+        } else {
+            o.centroid.z
+        }
+    };
+    // Present objects at their intact centroid height; mirrored positions already are.
     let mut row: Vec<(Vector3<f64>, Option<usize>)> = (0..local.len())
         .filter(|&j| sides[j] == side)
-        .map(|j| (local[j].centroid, Some(j)))
+        .map(|j| {
+            let c = local[j].centroid;
+            (Vector3::new(c.x, c.y, height(&local[j])), Some(j))
+        })
         .chain(mirrored.iter().filter(|m| m.0 == side).map(|m| (m.1, m.2)))
         .collect();
     row.sort_by(|a, b| a.0.x.total_cmp(&b.0.x));
@@ -192,7 +217,7 @@ fn spacing_gaps(
     };
     let mut out = Vec::new();
     for (w, &d) in row.windows(2).zip(&steps) {
-        if d <= gap_factor * typical {
+        if d <= params.gap_factor * typical {
             continue;
         }
         let hidden = ((d / typical).round() as usize).saturating_sub(1).max(1);

@@ -36,6 +36,9 @@ pub struct SymmetryObject {
     pub points: Vec<Vector3<f64>>,
     /// Height of the centroid above the object's base, metres, if known.
     pub centroid_height_m: Option<f64>,
+    /// The same height for an intact object of its shape class (the class reference's), if
+    /// known: where a missing neighbour's centroid stands, whatever erosion did to this one.
+    pub intact_height_m: Option<f64>,
 }
 
 /// Options of [`analyze_symmetry`].
@@ -119,6 +122,18 @@ pub(crate) struct LocalObject {
     pub s_range: [f64; 2],
     pub z_range: [f64; 2],
     pub centroid_height_m: Option<f64>,
+    pub intact_height_m: Option<f64>,
+}
+
+impl LocalObject {
+    /// The height (local z) of this object's centroid had it been intact: its base plus the
+    /// intact height of its class, else its own centroid.
+    pub fn intact_z(&self) -> f64 {
+        match (self.centroid_height_m, self.intact_height_m) {
+            (Some(own), Some(intact)) => self.centroid.z - own + intact,
+            _ => self.centroid.z,
+        }
+    }
 }
 
 /// Runs the analysis of the module docs.
@@ -243,6 +258,7 @@ fn to_local(frame: &WallFrame, o: &SymmetryObject) -> LocalObject {
         centroid,
         points,
         centroid_height_m: o.centroid_height_m,
+        intact_height_m: o.intact_height_m,
     }
 }
 

@@ -221,6 +221,45 @@ fn labelled_wall_gives_volumes_grades_pairs_and_missing_positions() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// Missing merlons between eroded neighbours, one-sided (mirrored from its partner) and
+/// in a two-sided gap (from the spacing), stand where an intact merlon's centroid would:
+/// their height comes from the neighbours' bases and their class's intact height, not
+/// from the neighbours' own centroids, which erosion lowers (by 0.1–0.2 m here; the demo's
+/// missing merlons were 0.13–0.29 m low that way).
+#[test]
+fn missing_merlons_between_eroded_neighbours_stand_at_the_intact_height() {
+    let states = vec![
+        (0, 3, SlotState::Eroded(0.45)),
+        (0, 4, SlotState::Missing),
+        (0, 5, SlotState::Eroded(0.5)),
+        (0, 8, SlotState::Eroded(0.6)),
+        (0, 9, SlotState::Missing),
+        (0, 10, SlotState::Eroded(0.35)),
+        (1, 8, SlotState::Eroded(0.5)),
+        (1, 9, SlotState::Missing),
+        (1, 10, SlotState::Eroded(0.6)),
+    ];
+    let wall = merlon_wall(&params(12, states, TESS));
+    let report = assess_damage(
+        &objects_from_triangle_labels(&wall.mesh),
+        &DamageParams::default(),
+    );
+    check_report(&wall, &report);
+    for row in report
+        .rows
+        .iter()
+        .filter(|r| r.status == ObjectStatus::Missing)
+    {
+        let (t, _) = nearest(&wall, row.centroid);
+        let dz = row.centroid[2] - t.centroid.z;
+        assert!(
+            dz.abs() < 0.03,
+            "missing slot {:?} stands {dz:+.3} m off the intact height",
+            (t.row, t.slot)
+        );
+    }
+}
+
 /// The issue-24 wall: eroded merlons of every grade (the worst lost 67 %), one-sided and
 /// two-sided gaps, on a curved, sloped wall.
 fn eroded_wall() -> SyntheticWall {
