@@ -1,6 +1,6 @@
-// Point splats: one screen-aligned quad per point (vertices 6k..6k+5 of one flat draw, which
-// software rasterizers batch far better than 6-vertex instances), sized in
-// pixels or metres, round or square, depth-tested at the point's own depth. Positions,
+// Point splats: one screen-aligned quad per point (vertices 6k..6k+5 of one flat draw per
+// uploaded chunk of the cloud, which software rasterizers batch far better than 6-vertex
+// instances), sized in pixels or metres, round or square, depth-tested at the point's own depth. Positions,
 // appearance and labels are read from storage buffers ("vertex pulling"), so the buffers
 // are uploaded once and label ranges can be rewritten in place.
 // `frame.wgsl` is prepended: `Frame`, `frame`, `FragmentOut`, the MODE_* and ID_* codes.
@@ -15,6 +15,15 @@
 @group(0) @binding(4) var<storage, read> order: array<u32>;
 // Class colours (rgba8), indexed by class id.
 @group(0) @binding(5) var<storage, read> palette: array<u32>;
+
+// The uploaded chunk these buffers hold: the cloud index of its first point.
+struct Chunk {
+    first: u32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
+}
+@group(0) @binding(6) var<uniform> chunk: Chunk;
 
 struct VertexOut {
     @builtin(position) position: vec4<f32>,
@@ -99,7 +108,7 @@ fn vs_main(@builtin(vertex_index) vertex_index: u32) -> VertexOut {
     let clip = frame.clip_from_world * vec4<f32>(p, 1.0);
     var out: VertexOut;
     out.corner = corners[vertex];
-    out.id = ID_POINT | index;
+    out.id = ID_POINT | (chunk.first + index);
     if clip.w <= 0.0 {
         out.position = vec4<f32>(2.0, 2.0, 2.0, 1.0);
         out.color = vec4<f32>(0.0);
@@ -110,7 +119,7 @@ fn vs_main(@builtin(vertex_index) vertex_index: u32) -> VertexOut {
         diameter_px = frame.point_size * 0.5 * frame.proj_scale_y * frame.viewport_px.y / clip.w;
     }
     var color = point_color(index);
-    if index == frame.highlight_point {
+    if chunk.first + index == frame.highlight_point {
         diameter_px = max(2.5 * diameter_px, 8.0);
         color = vec3<f32>(1.0, 0.95, 0.1);
     }
@@ -130,7 +139,7 @@ fn vs_pixel(@builtin(vertex_index) slot: u32) -> VertexOut {
     var out: VertexOut;
     out.position = frame.clip_from_world * vec4<f32>(p, 1.0);
     out.corner = vec2<f32>(0.0, 0.0);
-    out.id = ID_POINT | index;
+    out.id = ID_POINT | (chunk.first + index);
     out.color = vec4<f32>(point_color(index), 1.0);
     return out;
 }

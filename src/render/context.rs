@@ -18,6 +18,15 @@ impl GpuContext {
     /// from the environment). On machines without a GPU this is Mesa's lavapipe
     /// (`llvmpipe`). Prints nothing itself; callers report `adapter_info`.
     pub fn headless() -> Result<Self, RenderError> {
+        Self::headless_with_limits(|_| {})
+    }
+
+    /// [`GpuContext::headless`] with the adapter's limits passed through `adjust` first, to
+    /// behave as a device with smaller limits would (the tests give the storage bindings a
+    /// few kilobytes, so that a small cloud spans several buffers).
+    pub fn headless_with_limits(
+        adjust: impl FnOnce(&mut wgpu::Limits),
+    ) -> Result<Self, RenderError> {
         let instance =
             wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let options = wgpu::RequestAdapterOptions {
@@ -26,10 +35,12 @@ impl GpuContext {
         };
         let adapter = block_on(instance.request_adapter(&options))
             .map_err(|e| RenderError::NoAdapter(e.to_string()))?;
+        // The adapter's own limits: large clouds need big storage buffers.
+        let mut limits = adapter.limits();
+        adjust(&mut limits);
         let descriptor = wgpu::DeviceDescriptor {
             label: Some("ashlar headless"),
-            // The adapter's own limits: large clouds need big storage buffers.
-            required_limits: adapter.limits(),
+            required_limits: limits,
             ..Default::default()
         };
         let (device, queue) = block_on(adapter.request_device(&descriptor))

@@ -3,10 +3,15 @@
 //! How it works: the cloud is uploaded once into storage buffers — positions as `f32`
 //! triples relative to the scene origin (12 B/point), appearance as (RGBA8 colour, snorm8
 //! normal) (8 B), labels as (class | source << 16 | confidence << 24, instance) (8 B) and the
-//! LOD draw order (4 B) — and each frame draws `6 · min(points, budget)` vertices in one
-//! flat draw (a quad per point; one draw batches much better on lavapipe than 6-vertex
-//! instances); the vertex shader fetches point `order[vertex / 6]`. Label edits rewrite
-//! only their range of the label buffer.
+//! LOD draw order (4 B) — and each frame draws `6 · points` vertices in one flat draw (a
+//! quad per point; one draw batches much better on lavapipe than 6-vertex instances); the
+//! vertex shader fetches point `order[vertex / 6]`. Label edits rewrite only their range of
+//! the label buffer.
+//!
+//! A device binds at most `max_storage_buffer_binding_size` bytes per buffer (128 MiB by
+//! default: 11.2 M positions), so the cloud is cut into consecutive chunks that fit, each
+//! with its own buffers, draw order and first point index; every point is uploaded and
+//! drawn. A point budget draws the same share of every chunk.
 
 use std::ops::Range;
 
@@ -22,11 +27,20 @@ use crate::model::{PointCloud, PointLabels};
 /// Bytes per point of the largest per-point buffer (positions), for the size limit.
 const POSITION_BYTES: u64 = 12;
 
+/// One uploaded run of consecutive points.
+struct Chunk {
+    /// Index of its first point in the cloud.
+    first: usize,
+    /// Points in it.
+    count: usize,
+    labels: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+}
+
 /// The uploaded cloud.
 struct Uploaded {
-    labels: wgpu::Buffer,
+    chunks: Vec<Chunk>,
     count: usize,
-    bind_group: wgpu::BindGroup,
 }
 
 /// The point renderer: its pipeline and the uploaded cloud.
@@ -54,6 +68,38 @@ fn pack_normal(n: [f32; 3]) -> u32 {
     u32::from_le_bytes([q(n[0]), q(n[1]), q(n[2]), 0])
 }
 
+/// The most points one chunk may hold on a device with `limits`: its positions within one
+/// storage binding and one buffer, its 6 vertices per point within a `u32` index.
+pub fn points_per_chunk(limits: &wgpu::Limits) -> usize {
+    let bytes = limits
+        .max_storage_buffer_binding_size
+        .min(limits.max_buffer_size);
+    let by_bytes = usize::try_from(bytes / POSITION_BYTES).unwrap_or(usize::MAX);
+    by_bytes.min(u32::MAX as usize / 6).max(1)
+}
+
+/// How many points of each chunk to draw for `budget` over `counts`: the same share of
+/// every chunk (rounded down, then one more to each of the first chunks until the budget
+/// is spent), never more than a chunk holds, in total `min(budget, Σ counts)`.
+pub fn chunk_budgets(counts: &[usize], budget: usize) -> Vec<usize> {
+    let total: usize = counts.iter().sum();
+    if budget >= total {
+        return counts.to_vec();
+    }
+    let share = |c: usize| ((c as u128 * budget as u128) / total as u128) as usize;
+    let mut out: Vec<usize> = counts.iter().map(|&c| share(c)).collect();
+    let mut left = budget - out.iter().sum::<usize>();
+    while left > 0 {
+        for (n, &c) in out.iter_mut().zip(counts) {
+            if left > 0 && *n < c {
+                *n += 1;
+                left -= 1;
+            }
+        }
+    }
+    out
+}
+
 impl PointsRenderer {
     /// Builds the pipeline.
     pub fn new(device: &wgpu::Device) -> Self {
@@ -67,6 +113,7 @@ impl PointsRenderer {
                 storage_entry(3),
                 storage_entry(4),
                 storage_entry(5),
+                uniform_entry(6),
             ],
         );
         let module = frame_shader(device, "points", include_str!("../../shaders/points.wgsl"));
@@ -85,9 +132,9 @@ impl PointsRenderer {
         }
     }
 
-    /// Uploads `cloud` (positions shifted from the cloud's origin to `origin`). Clouds
-    /// larger than the device's storage-buffer limit are cut to the points that fit;
-    /// returns how many points were uploaded.
+    /// Uploads `cloud` (positions shifted from the cloud's origin to `origin`), every point,
+    /// in chunks of at most [`points_per_chunk`] of the device's limits; returns how many
+    /// points were uploaded.
     pub fn upload(
         &mut self,
         device: &wgpu::Device,
@@ -100,33 +147,51 @@ impl PointsRenderer {
             self.uploaded = None;
             return 0;
         };
-        let limit = device.limits().max_storage_buffer_binding_size / POSITION_BYTES;
-        let count = cloud
-            .len()
-            .min(usize::try_from(limit).unwrap_or(usize::MAX));
+        let step = points_per_chunk(&device.limits());
         let shift = (DVec3::new(cloud.origin.x, cloud.origin.y, cloud.origin.z) - origin).as_vec3();
+        let chunks = (0..cloud.len())
+            .step_by(step)
+            .map(|first| {
+                let range = first..(first + step).min(cloud.len());
+                self.upload_chunk(device, cloud, range, shift, frame, palette)
+            })
+            .collect();
+        self.uploaded = Some(Uploaded {
+            chunks,
+            count: cloud.len(),
+        });
+        cloud.len()
+    }
+
+    /// The buffers and bind group of the points `range` of `cloud`.
+    fn upload_chunk(
+        &self,
+        device: &wgpu::Device,
+        cloud: &PointCloud,
+        range: Range<usize>,
+        shift: glam::Vec3,
+        frame: &wgpu::Buffer,
+        palette: &wgpu::Buffer,
+    ) -> Chunk {
         let storage = wgpu::BufferUsages::STORAGE;
-        let positions = &cloud.positions[..count];
+        let shifted: Vec<[f32; 3]>;
         let positions = if shift == glam::Vec3::ZERO {
-            buffer_init(
-                device,
-                "point positions",
-                bytemuck::cast_slice(positions),
-                storage,
-            )
+            &cloud.positions[range.clone()]
         } else {
-            let shifted: Vec<[f32; 3]> = positions
+            shifted = cloud.positions[range.clone()]
                 .iter()
                 .map(|p| (glam::Vec3::from_array(*p) + shift).to_array())
                 .collect();
-            buffer_init(
-                device,
-                "point positions",
-                bytemuck::cast_slice(&shifted),
-                storage,
-            )
+            &shifted[..]
         };
-        let appearance: Vec<[u32; 2]> = (0..count)
+        let positions = buffer_init(
+            device,
+            "point positions",
+            bytemuck::cast_slice(positions),
+            storage,
+        );
+        let appearance: Vec<[u32; 2]> = range
+            .clone()
             .map(|i| {
                 let [r, g, b] = cloud.colors.as_ref().map_or([235; 3], |c| c[i]);
                 let n = cloud.normals.as_ref().map_or([0.0, 0.0, 1.0], |n| n[i]);
@@ -139,7 +204,10 @@ impl PointsRenderer {
             bytemuck::cast_slice(&appearance),
             storage,
         );
-        let labels: Vec<[u32; 2]> = (0..count).map(|i| pack_label(&cloud.labels, i)).collect();
+        let labels: Vec<[u32; 2]> = range
+            .clone()
+            .map(|i| pack_label(&cloud.labels, i))
+            .collect();
         let labels = buffer_init(
             device,
             "point labels",
@@ -149,8 +217,15 @@ impl PointsRenderer {
         let order = buffer_init(
             device,
             "point draw order",
-            bytemuck::cast_slice(&draw_order(count)),
+            bytemuck::cast_slice(&draw_order(range.len())),
             storage,
+        );
+        let first = u32::try_from(range.start).unwrap_or(u32::MAX);
+        let info = buffer_init(
+            device,
+            "point chunk",
+            bytemuck::cast_slice(&[first, 0, 0, 0]),
+            wgpu::BufferUsages::UNIFORM,
         );
         let bind_group = bind_group(
             device,
@@ -163,14 +238,15 @@ impl PointsRenderer {
                 labels.as_entire_binding(),
                 order.as_entire_binding(),
                 palette.as_entire_binding(),
+                info.as_entire_binding(),
             ],
         );
-        self.uploaded = Some(Uploaded {
+        Chunk {
+            first: range.start,
+            count: range.len(),
             labels,
-            count,
             bind_group,
-        });
-        count
+        }
     }
 
     /// Rewrites the labels of the points in `range` only (clamped to the uploaded points).
@@ -178,13 +254,16 @@ impl PointsRenderer {
         let Some(up) = &self.uploaded else {
             return;
         };
-        let end = range.end.min(up.count);
-        if range.start >= end {
-            return;
+        for chunk in &up.chunks {
+            let start = range.start.max(chunk.first);
+            let end = range.end.min(chunk.first + chunk.count);
+            if start >= end {
+                continue;
+            }
+            let packed: Vec<[u32; 2]> = (start..end).map(|i| pack_label(labels, i)).collect();
+            let offset = ((start - chunk.first) * size_of::<[u32; 2]>()) as u64;
+            queue.write_buffer(&chunk.labels, offset, bytemuck::cast_slice(&packed));
         }
-        let packed: Vec<[u32; 2]> = (range.start..end).map(|i| pack_label(labels, i)).collect();
-        let offset = (range.start * size_of::<[u32; 2]>()) as u64;
-        queue.write_buffer(&up.labels, offset, bytemuck::cast_slice(&packed));
     }
 
     /// Number of uploaded points.
@@ -192,27 +271,34 @@ impl PointsRenderer {
         self.uploaded.as_ref().map_or(0, |u| u.count)
     }
 
-    /// Draws at most `budget` points (a prefix of the draw order); `single_pixel` draws
-    /// each as one pixel of a point list (no splat quad, no highlight enlargement).
+    /// Number of chunks the cloud is uploaded in.
+    pub fn chunks(&self) -> usize {
+        self.uploaded.as_ref().map_or(0, |u| u.chunks.len())
+    }
+
+    /// Draws at most `budget` points (the same share of every chunk's draw order);
+    /// `single_pixel` draws each as one pixel of a point list (no splat quad, no highlight
+    /// enlargement).
     pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>, budget: usize, single_pixel: bool) {
         let Some(up) = &self.uploaded else {
             return;
         };
-        if single_pixel {
-            let n = up.count.min(budget).min(u32::MAX as usize) as u32;
-            pass.set_pipeline(&self.pixel_pipeline);
-            pass.set_bind_group(0, &up.bind_group, &[]);
-            pass.draw(0..n, 0..1);
-            return;
+        let counts: Vec<usize> = up.chunks.iter().map(|c| c.count).collect();
+        let (pipeline, vertices_per_point) = if single_pixel {
+            (&self.pixel_pipeline, 1)
+        } else {
+            (&self.pipeline, 6)
+        };
+        pass.set_pipeline(pipeline);
+        for (chunk, n) in up.chunks.iter().zip(chunk_budgets(&counts, budget)) {
+            if n == 0 {
+                continue;
+            }
+            // `points_per_chunk` keeps 6 vertices per point within u32.
+            let vertices = (vertices_per_point * n) as u32;
+            pass.set_bind_group(0, &chunk.bind_group, &[]);
+            pass.draw(0..vertices, 0..1);
         }
-        // 6 vertices per point must fit the u32 vertex index.
-        let n = up.count.min(budget).min(u32::MAX as usize / 6) as u32;
-        if n == 0 {
-            return;
-        }
-        pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, &up.bind_group, &[]);
-        pass.draw(0..6 * n, 0..1);
     }
 }
 
@@ -238,5 +324,39 @@ mod tests {
             pack_normal([0.0, -1.0, 1.0]),
             u32::from_le_bytes([0, 0x81, 0x7F, 0])
         );
+    }
+
+    #[test]
+    fn a_budget_draws_the_same_share_of_every_chunk() {
+        assert_eq!(
+            chunk_budgets(&[10, 10, 5], 100),
+            [10, 10, 5],
+            "all when it fits"
+        );
+        // 12 of 25: shares 4.8, 4.8, 2.4 → 4, 4, 2, remainder 2 to the first chunks.
+        assert_eq!(chunk_budgets(&[10, 10, 5], 12), [5, 5, 2]);
+        assert_eq!(chunk_budgets(&[3, 1000], 10), [1, 9]);
+        assert_eq!(chunk_budgets(&[7], 0), [0]);
+        for budget in 0..40 {
+            let got = chunk_budgets(&[10, 17, 3, 9], budget);
+            assert_eq!(got.iter().sum::<usize>(), budget.min(39));
+            assert!(got.iter().zip([10, 17, 3, 9]).all(|(&n, c)| n <= c));
+        }
+    }
+
+    #[test]
+    fn chunks_fit_the_binding_and_buffer_limits_and_the_vertex_index() {
+        let limits = wgpu::Limits {
+            max_storage_buffer_binding_size: 128 << 20,
+            max_buffer_size: 256 << 20,
+            ..wgpu::Limits::default()
+        };
+        assert_eq!(points_per_chunk(&limits), (128 << 20) / 12);
+        let big = wgpu::Limits {
+            max_storage_buffer_binding_size: u64::MAX,
+            max_buffer_size: u64::MAX,
+            ..wgpu::Limits::default()
+        };
+        assert_eq!(points_per_chunk(&big), u32::MAX as usize / 6);
     }
 }

@@ -102,9 +102,14 @@ impl Renderer {
         queue.write_buffer(&self.palette, 0, bytemuck::cast_slice(&table));
     }
 
-    /// Number of cloud points on the GPU (clouds beyond the device's buffer limit are cut).
+    /// Number of cloud points on the GPU (every point: large clouds go up in chunks).
     pub fn point_count(&self) -> usize {
         self.points.count()
+    }
+
+    /// How many buffer chunks the cloud went up in (one per device storage-binding limit).
+    pub fn point_chunks(&self) -> usize {
+        self.points.chunks()
     }
 
     /// Incremental label upload: only `range` of the point arrays is written (growth

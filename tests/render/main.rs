@@ -4,6 +4,7 @@
 
 #![allow(clippy::unwrap_used)]
 
+mod buffer_chunks;
 mod damage_closeups;
 mod ground_truth;
 mod primitives;
