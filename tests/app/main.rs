@@ -4,6 +4,7 @@
 #![allow(clippy::unwrap_used)]
 
 mod damage;
+mod large_photos;
 mod mask_import;
 mod project;
 mod support;

@@ -3,14 +3,16 @@
 //! [`ViewEvent`]s for the workspace to apply (the view itself edits nothing).
 
 pub mod overlay;
+pub mod tiles;
 pub mod transform;
 
-use egui::{Color32, PointerButton, Pos2, Rect, Sense, Stroke, TextureHandle, Vec2};
+use egui::{Color32, PointerButton, Pos2, Rect, Sense, Stroke, Vec2};
 
 use crate::algo::segment::BoxPrompt;
 use crate::algo::segment::PromptPoint;
 
 use super::tools::{Tool, ToolSettings};
+use tiles::TiledTexture;
 pub use transform::ViewTransform;
 
 /// A gesture on the photo, in image pixels.
@@ -57,8 +59,8 @@ pub struct ViewDecor<'a> {
 
 /// The photo view's state.
 pub struct ImageView {
-    photo: Option<TextureHandle>,
-    overlay: Option<TextureHandle>,
+    photo: Option<TiledTexture>,
+    overlay: Option<TiledTexture>,
     size: Vec2,
     /// The current placement (`None` until the first frame fits the photo).
     pub transform: Option<ViewTransform>,
@@ -85,11 +87,18 @@ impl Default for ImageView {
 }
 
 impl ImageView {
-    /// Shows a new photo (RGB pixels), fitted to the view.
+    /// Shows a new photo (RGB pixels), fitted to the view; a photo beyond the GPU's
+    /// texture limit goes up in tiles.
     pub fn set_photo(&mut self, ctx: &egui::Context, name: &str, pixels: &image::RgbImage) {
         let size = [pixels.width() as usize, pixels.height() as usize];
-        let image = egui::ColorImage::from_rgb(size, pixels.as_raw());
-        self.photo = Some(ctx.load_texture(name, image, egui::TextureOptions::LINEAR));
+        self.photo = Some(TiledTexture::new(
+            ctx,
+            name,
+            size,
+            pixels.as_raw(),
+            3,
+            egui::TextureOptions::LINEAR,
+        ));
         self.overlay = None;
         self.size = Vec2::new(size[0] as f32, size[1] as f32);
         self.transform = None;
@@ -98,18 +107,28 @@ impl ImageView {
         self.drag_from = None;
     }
 
+    /// How many textures the photo on screen takes (1 unless it exceeds the texture limit).
+    pub fn photo_tiles(&self) -> usize {
+        self.photo.as_ref().map_or(0, TiledTexture::tile_count)
+    }
+
     /// Replaces the overlay (RGBA bytes the size of the photo).
     pub fn set_overlay(&mut self, ctx: &egui::Context, rgba: &[u8]) {
         let size = [self.size.x as usize, self.size.y as usize];
         if rgba.len() != 4 * size[0] * size[1] {
             return;
         }
-        let image = egui::ColorImage::from_rgba_unmultiplied(size, rgba);
         match &mut self.overlay {
-            Some(handle) => handle.set(image, egui::TextureOptions::NEAREST),
+            Some(tiles) => tiles.set(rgba, 4),
             None => {
-                self.overlay =
-                    Some(ctx.load_texture("overlay", image, egui::TextureOptions::NEAREST));
+                self.overlay = Some(TiledTexture::new(
+                    ctx,
+                    "overlay",
+                    size,
+                    rgba,
+                    4,
+                    egui::TextureOptions::NEAREST,
+                ));
             }
         }
     }
@@ -229,10 +248,9 @@ impl ImageView {
         }
 
         let image_rect = t.image_rect(rect, self.size);
-        let uv = Rect::from_min_max(Pos2::ZERO, Pos2::new(1.0, 1.0));
-        painter.image(photo.id(), image_rect, uv, Color32::WHITE);
+        photo.paint(&painter, image_rect);
         if let Some(overlay) = &self.overlay {
-            painter.image(overlay.id(), image_rect, uv, Color32::WHITE);
+            overlay.paint(&painter, image_rect);
         }
         self.paint_decor(&painter, &t, decor, hover_screen);
         let hover_pixel = hover_screen

@@ -243,6 +243,12 @@ impl Workspace {
         self.photo.view.screen_pos(pixel)
     }
 
+    /// How many textures the photo on screen takes (more than one when it exceeds the
+    /// GPU's texture limit).
+    pub fn photo_tiles(&self) -> usize {
+        self.photo.view.photo_tiles()
+    }
+
     /// Shows photo `index` (drops a mask in progress on another photo).
     pub fn select_image(&mut self, ctx: &egui::Context, index: usize) {
         if index >= self.scene.images.len() {

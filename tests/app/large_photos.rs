@@ -1,0 +1,58 @@
+//! A photo larger than the GPU's texture limit opens, tiled, and looks as it does in one
+//! texture. The limit here is the one egui reports, lowered to 1024 px (the least egui's
+//! font atlas accepts), below these demo photos' 1280 px width, as a 45 MP photo (8256 px
+//! wide) exceeds the 8192 of many GPUs.
+
+use std::time::Duration;
+
+use super::support::{self, run_until};
+
+/// Pixels of two frames that differ by more than a rounding step in some channel.
+fn differing(a: &image::RgbaImage, b: &image::RgbaImage) -> usize {
+    a.pixels()
+        .zip(b.pixels())
+        .filter(|(p, q)| p.0.iter().zip(q.0).any(|(x, y)| x.abs_diff(y) > 2))
+        .count()
+}
+
+#[test]
+fn a_photo_beyond_the_texture_limit_is_shown_in_tiles_like_one_texture() {
+    let dir = support::temp_dir("large-photos");
+    let mut options = support::options(Some(dir.join("demo")));
+    options.demo.images = 2;
+    options.demo.width = 1280;
+    options.demo.height = 960;
+    let mut harness = support::harness(options);
+    support::open_demo(&mut harness);
+    let ctx = harness.ctx.clone();
+    harness
+        .state_mut()
+        .workspace_mut()
+        .unwrap()
+        .select_image(&ctx, 1);
+    harness.run_steps(4);
+    assert_eq!(harness.state().workspace().unwrap().photo_tiles(), 1);
+    let whole = harness.render().unwrap();
+
+    harness.input_mut().max_texture_side = Some(1024);
+    harness.run_steps(2);
+    harness
+        .state_mut()
+        .workspace_mut()
+        .unwrap()
+        .select_image(&ctx, 1);
+    run_until(
+        &mut harness,
+        "the tiled photo",
+        Duration::from_secs(30),
+        |app| app.workspace().is_some_and(|w| w.photo_tiles() > 1),
+    );
+    // 1280 × 960 in tiles of at most 1024: two columns, one row.
+    assert_eq!(harness.state().workspace().unwrap().photo_tiles(), 2);
+    let tiled = harness.render().unwrap();
+    // Linear filtering may differ only along the tile seam (measured: 1 pixel); the second
+    // tile, a fifth of the photo, covers thousands of screen pixels.
+    let changed = differing(&whole, &tiled);
+    println!("{changed} pixels differ between one texture and the tiles");
+    assert!(changed < 300, "{changed} pixels differ");
+}
