@@ -10,11 +10,12 @@ use std::path::PathBuf;
 
 use anyhow::Context as _;
 
-use crate::demo::cache::{default_cache_root, scene_folder};
+use crate::demo::cache::scene_folder;
 use crate::export::{ExportFormat, export_project};
 use crate::io::project::load_project;
 use crate::io::scene::{SceneOverrides, load_scene};
 use crate::model::{Project, Scene, SceneSource};
+use crate::util::cache_root::user_cache_root;
 
 /// Arguments of `ashlar export`.
 #[derive(Debug, clap::Args)]
@@ -63,7 +64,7 @@ fn project_scene(project: &Project, args: &ExportArgs) -> anyhow::Result<Scene> 
             path.clone()
         }
         (None, source @ SceneSource::Demo { .. }) => {
-            let cache = default_cache_root().context(
+            let cache = user_cache_root().context(
                 "neither XDG_CACHE_HOME nor HOME is set, so the demo scene has no cache folder (pass --scene SCENE)",
             )?;
             eprintln!(

@@ -12,19 +12,6 @@ use super::{DemoError, DemoParams, Progress, generate};
 use crate::model::SceneSource;
 use crate::model::demo_revision::GENERATOR_REVISION;
 
-/// The per-user cache root: `$XDG_CACHE_HOME/ashlar`, else `$HOME/.cache/ashlar`.
-pub fn default_cache_root() -> Option<PathBuf> {
-    std::env::var_os("XDG_CACHE_HOME")
-        .filter(|v| !v.is_empty())
-        .map(PathBuf::from)
-        .or_else(|| {
-            std::env::var_os("HOME")
-                .filter(|v| !v.is_empty())
-                .map(|home| PathBuf::from(home).join(".cache"))
-        })
-        .map(|cache| cache.join("ashlar"))
-}
-
 /// The scene folder of `source`: the folder itself, or the cached demo scene under
 /// `cache_root/demo/`, generated first if it is not there yet.
 pub fn scene_folder(

@@ -111,10 +111,8 @@ impl DiskCache {
         if let Some(dir) = var("ASHLAR_CACHE_DIR") {
             return dir;
         }
-        var("XDG_CACHE_HOME")
-            .or_else(|| var("HOME").map(|h| h.join(".cache")))
-            .unwrap_or_else(std::env::temp_dir)
-            .join("ashlar")
+        crate::util::cache_root::user_cache_root()
+            .unwrap_or_else(|| std::env::temp_dir().join("ashlar"))
             .join("embeddings")
     }
 

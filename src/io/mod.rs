@@ -25,6 +25,7 @@ pub mod project;
 pub mod realitycapture;
 pub mod scene;
 pub mod summary_csv;
+pub mod thumbnails;
 
 use std::path::Path;
 

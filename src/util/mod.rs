@@ -1,10 +1,11 @@
 //! Plumbing shared by every layer, with no knowledge of scenes or formats: a seeded random
 //! generator, bit sets, packed normals, the parallel scatter helper, software prefetch and
 //! the allocator policy between memory-heavy stages, base64 for inlined pictures, whether a
-//! process still runs, catching a library's panic on bad input.
+//! process still runs, catching a library's panic on bad input, the user's cache folder.
 
 pub mod base64;
 pub mod bitset;
+pub mod cache_root;
 pub(crate) mod freed_memory;
 pub mod packed_normal;
 pub(crate) mod prefetch;

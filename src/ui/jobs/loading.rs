@@ -3,8 +3,9 @@
 //!
 //! The demo scene is generated once per parameter set into the cache folder
 //! (`$XDG_CACHE_HOME/ashlar`, else `~/.cache/ashlar`) and reused afterwards. After the scene
-//! is read, every photo is decoded once (the decoded pixels stay cached in its
-//! [`LazyImage`](crate::model::LazyImage)) to make the strip's thumbnails.
+//! is read, the strip's thumbnails come from the thumbnail cache beside it
+//! ([`ThumbnailCache`]): a photo is decoded only the first time it is opened, or after it
+//! changed.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -16,10 +17,14 @@ use crate::algo::propagate::local_spacing;
 use crate::demo::{DemoParams, Progress, generate};
 use crate::io::project::{AutosaveKey, RecoverableAutosave, load_project};
 use crate::io::scene::{SceneOverrides, load_scene};
+use crate::io::thumbnails::ThumbnailCache;
 use crate::model::{Project, Scene, SceneSource};
 use crate::ui::propagate_panel::GrowthControls;
 use crate::ui::state::document::Document;
 use crate::ui::state::project_io::from_project;
+
+/// Width of the strip's thumbnails, pixels.
+const THUMBNAIL_WIDTH: u32 = 160;
 
 /// What to open.
 #[derive(Clone, Debug, PartialEq)]
@@ -106,12 +111,9 @@ pub struct LoadJob {
 
 /// The folder the demo scene with `params` is cached in.
 pub fn demo_cache_dir(params: &DemoParams) -> PathBuf {
-    let base = std::env::var_os("XDG_CACHE_HOME")
-        .filter(|v| !v.is_empty())
-        .map(PathBuf::from)
-        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))
-        .unwrap_or_else(std::env::temp_dir);
-    base.join("ashlar").join(format!(
+    let base = crate::util::cache_root::user_cache_root()
+        .unwrap_or_else(|| std::env::temp_dir().join("ashlar"));
+    base.join(format!(
         "demo-s{}-p{}-i{}-{}x{}",
         params.seed, params.points, params.images, params.width, params.height
     ))
@@ -278,19 +280,23 @@ fn canonical(path: &Path) -> PathBuf {
     std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
 }
 
-/// Thumbnails 160 px wide, decoding each photo once.
+/// Thumbnails 160 px wide, from the user's thumbnail cache where it has them.
 fn thumbnails(scene: &Scene, report: &mut dyn FnMut(&str, f32)) -> Vec<Option<RgbImage>> {
+    let cache = ThumbnailCache::new(
+        crate::util::cache_root::user_cache_root().map(|root| root.join("thumbnails")),
+        THUMBNAIL_WIDTH,
+    );
     let n = scene.images.len().max(1);
     scene
         .images
         .iter()
         .enumerate()
         .map(|(k, image)| {
-            report("decoding photos", k as f32 / n as f32);
-            let pixels = crate::io::photo::decode_photo(&image.path, image.grid).ok()?;
-            let width = 160.min(pixels.width()).max(1);
-            let height = (pixels.height() * width / pixels.width().max(1)).max(1);
-            Some(image::imageops::thumbnail(&pixels, width, height))
+            report("reading the photos' thumbnails", k as f32 / n as f32);
+            cache
+                .thumbnail(&image.path, image.grid)
+                .ok()
+                .map(|(t, _)| t)
         })
         .collect()
 }
