@@ -45,8 +45,8 @@ fn rows(table: &Path, to_truth: impl Fn([f64; 3]) -> [f64; 3]) -> Vec<DamageRow>
 /// Through `ashlar evaluate`'s library code: every merlon and missing slot found once,
 /// grades equal, present merlons within 0.1 m and missing slots (where an intact merlon's
 /// centroid would be) within 0.1 × the merlon width (0.8 m) of the truth in 3D,
-/// reductions within 5 points (these 300 k-point clouds reach 3.6).
-fn check_against_truth(found: Vec<DamageRow>, scene: &Path) {
+/// reductions within `max_reduction_error` points.
+pub fn check_against_truth(found: Vec<DamageRow>, scene: &Path, max_reduction_error: f64) {
     let truth = read_damage_csv(&scene.join("gt/objects.csv")).unwrap();
     let e = evaluate_damage(&found, &truth, None);
     let at = scene.display();
@@ -70,7 +70,7 @@ fn check_against_truth(found: Vec<DamageRow>, scene: &Path) {
         e.missing.localization_error
     );
     assert!(
-        worst(&e.volume_reduction_error) <= 5.0,
+        worst(&e.volume_reduction_error) <= max_reduction_error,
         "{at}: {:?}",
         e.volume_reduction_error
     );
@@ -94,7 +94,8 @@ fn labelled_clouds_of_other_seeds_grade_like_the_truth() {
             "--out",
             table.to_str().unwrap(),
         ]);
-        check_against_truth(rows(&table, |c| c), scene);
+        // These 300 k-point clouds reach 3.6 points.
+        check_against_truth(rows(&table, |c| c), scene, 5.0);
     }
 }
 
@@ -141,7 +142,7 @@ fn a_y_up_centimetre_cloud_alone_in_a_folder_grades_the_same() {
         json.to_str().unwrap(),
     ]);
     let back = |c: [f64; 3]| [c[0] / 100.0, -c[2] / 100.0, c[1] / 100.0];
-    check_against_truth(rows(&table, back), demo_scene());
+    check_against_truth(rows(&table, back), demo_scene(), 5.0);
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let up: Vec<f64> = report["up"]
@@ -169,11 +170,6 @@ fn a_y_up_centimetre_cloud_alone_in_a_folder_grades_the_same() {
             "reference {v} m³ vs the demo's {truth_references:?} m³"
         );
     }
-}
-
-/// The Python of the test venv (html5lib): `$ASHLAR_PYTHON`, else `python3`.
-fn python() -> String {
-    std::env::var("ASHLAR_PYTHON").unwrap_or_else(|_| "python3".to_owned())
 }
 
 #[test]
@@ -220,46 +216,7 @@ fn the_report_is_one_self_contained_page_a_browser_renders() {
         missing,
         "every missing slot on the plan"
     );
-    for external in ["http://", "https://", "<script", "<link"] {
-        let outside = html.replace("xmlns=\"http://www.w3.org/2000/svg\"", "");
-        assert!(
-            !outside.contains(external),
-            "the report refers outside itself: {external}"
-        );
-    }
-    // A strict HTML5 parse (html5lib raises on any parse error).
-    let parse = std::process::Command::new(python())
-        .args([
-            "-c",
-            "import sys, html5lib; html5lib.HTMLParser(strict=True).parse(open(sys.argv[1], 'rb'))",
-        ])
-        .arg(&page)
-        .output()
-        .expect("python runs");
-    assert!(
-        parse.status.success(),
-        "html5lib: {}",
-        String::from_utf8_lossy(&parse.stderr)
-    );
-    // Headless Chromium renders it without a network.
-    let shot = dir.path("report.png");
-    let chromium = std::process::Command::new("chromium")
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--window-size=1200,1600",
-        ])
-        .arg(format!("--screenshot={}", shot.display()))
-        .arg(format!("file://{}", page.display()))
-        .output()
-        .expect("chromium is installed by scripts/test.sh");
-    assert!(
-        chromium.status.success(),
-        "{}",
-        String::from_utf8_lossy(&chromium.stderr)
-    );
-    let picture = image::open(&shot).unwrap().to_rgb8();
+    let picture = rendered_report(&dir, &page, (1200, 1600));
     let coloured = picture
         .pixels()
         .filter(|p| {

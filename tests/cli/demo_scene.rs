@@ -4,11 +4,9 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use ashlar::algo::evaluation::damage::{ErrorStats, evaluate_damage};
 use ashlar::algo::metrics::{ClassCounts, ObjectScores};
 use ashlar::demo::robustness::ANOMALIES;
 use ashlar::demo::{DemoParams, generate};
-use ashlar::io::damage_table::read_damage_csv;
 use ashlar::model::labels::class_id;
 
 use crate::support::*;
@@ -221,35 +219,9 @@ fn damage_from_instance_masks_matches_ground_truth() {
     let header = read_csv(&table).remove(0);
     let truth_header = read_csv(&demo_scene().join("gt/objects.csv")).remove(0);
     assert_eq!(header[..], truth_header[..11], "SPEC §8 column order");
-    // Through `ashlar evaluate`'s library code: every merlon and missing slot found once
-    // with the true grade, present merlons within 0.1 m, missing ones within 0.1 × the
-    // merlon width (0.8 m) in 3D, reductions within 3 points (measured 0.5, BENCHMARKS.md
-    // "Damage").
-    let e = evaluate_damage(
-        &read_damage_csv(&table).unwrap(),
-        &read_damage_csv(&demo_scene().join("gt/objects.csv")).unwrap(),
-        None,
-    );
-    assert_eq!(e.objects.matched, e.objects.true_objects, "{:?}", e.pairs);
-    assert_eq!(e.objects.matched, e.objects.predicted_objects);
-    assert_eq!(e.grade.accuracy, 1.0, "{:?}", e.grade.confusion);
-    assert_eq!(e.missing.found, e.missing.true_missing);
-    let worst = |s: &Option<ErrorStats>| s.as_ref().map_or(0.0, |s| s.max);
-    assert!(
-        worst(&e.localization_error) < 0.1,
-        "{:?}",
-        e.localization_error
-    );
-    assert!(
-        worst(&e.missing.localization_error) < 0.1 * 0.8,
-        "{:?}",
-        e.missing.localization_error
-    );
-    assert!(
-        worst(&e.volume_reduction_error) <= 3.0,
-        "{:?}",
-        e.volume_reduction_error
-    );
+    // Reductions within 3 points (measured 0.5, BENCHMARKS.md "Damage").
+    let found = ashlar::io::damage_table::read_damage_csv(&table).unwrap();
+    crate::damage_review::check_against_truth(found, demo_scene(), 3.0);
 }
 
 /// A small CSV reader for the damage tables (no quoted fields occur there).

@@ -56,16 +56,28 @@ fn evaluate(
     prediction: &std::path::Path,
     truth: &std::path::Path,
 ) -> (std::process::Output, Value) {
+    evaluate_with(dir, prediction, truth, &[])
+}
+
+/// `ashlar evaluate PREDICTION --truth TRUTH --json … EXTRA…`: the run and its JSON (`Null`
+/// when it failed).
+fn evaluate_with(
+    dir: &Scratch,
+    prediction: &std::path::Path,
+    truth: &std::path::Path,
+    extra: &[&str],
+) -> (std::process::Output, Value) {
     let json = dir.path("evaluation.json");
     let _ = std::fs::remove_file(&json);
-    let run = ashlar(&[
+    let args = [
         "evaluate",
         prediction.to_str().unwrap(),
         "--truth",
         truth.to_str().unwrap(),
         "--json",
         json.to_str().unwrap(),
-    ]);
+    ];
+    let run = ashlar(&[&args[..], extra].concat());
     let value = if run.status.success() {
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap()
     } else {
@@ -308,19 +320,8 @@ fn damage_metrics_equal_the_hand_worked_numbers() {
     assert!(severe.ends_with("0.000"), "{severe}");
 
     // A stricter match distance leaves slot 3's missing object (0.5 m off) unmatched.
-    let json = dir.path("strict.json");
-    let run = ashlar(&[
-        "evaluate",
-        prediction.to_str().unwrap(),
-        "--truth",
-        truth.to_str().unwrap(),
-        "--match-distance",
-        "0.45",
-        "--json",
-        json.to_str().unwrap(),
-    ]);
+    let (run, strict) = evaluate_with(&dir, &prediction, &truth, &["--match-distance", "0.45"]);
     assert!(run.status.success(), "{}", stderr(&run));
-    let strict: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(strict["objects"]["matched"], 3);
     assert_eq!(strict["missing"]["found"], 0);
 }
@@ -352,43 +353,6 @@ fn tables_with_other_columns_or_bad_values_are_refused_with_line_and_column() {
     assert!(!dir.path("evaluation.json").exists(), "nothing written");
 }
 
-/// Parses `page` with html5lib in strict mode, renders it with headless Chromium, and
-/// returns the screenshot.
-fn check_page(dir: &Scratch, page: &std::path::Path) -> image::RgbImage {
-    let html = std::fs::read_to_string(page).unwrap();
-    let outside = html.replace("xmlns=\"http://www.w3.org/2000/svg\"", "");
-    for external in ["http://", "https://", "<script", "<link"] {
-        assert!(
-            !outside.contains(external),
-            "the report refers outside itself: {external}"
-        );
-    }
-    let python = std::env::var("ASHLAR_PYTHON").unwrap_or_else(|_| "python3".to_owned());
-    let parse = std::process::Command::new(python)
-        .args([
-            "-c",
-            "import sys, html5lib; html5lib.HTMLParser(strict=True).parse(open(sys.argv[1], 'rb'))",
-        ])
-        .arg(page)
-        .output()
-        .expect("python runs");
-    assert!(parse.status.success(), "html5lib: {}", stderr(&parse));
-    let shot = dir.path("report.png");
-    let chromium = std::process::Command::new("chromium")
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--window-size=1000,1400",
-        ])
-        .arg(format!("--screenshot={}", shot.display()))
-        .arg(format!("file://{}", page.display()))
-        .output()
-        .expect("chromium is installed by scripts/test.sh");
-    assert!(chromium.status.success(), "{}", stderr(&chromium));
-    image::open(&shot).unwrap().to_rgb8()
-}
-
 /// Pixels of the confusion matrix's fully shaded cells (the darkest blue of the report).
 fn dark_blue_pixels(shot: &image::RgbImage) -> usize {
     shot.pixels()
@@ -408,22 +372,13 @@ fn reports_are_self_contained_pages_with_the_matrix_and_the_bars() {
         write(&dir, "truth.ply", &truth),
     );
     let page = dir.path("clouds.html");
-    let (run, got) = {
-        let json = dir.path("clouds.json");
-        let run = ashlar(&[
-            "evaluate",
-            prediction.to_str().unwrap(),
-            "--truth",
-            truth.to_str().unwrap(),
-            "--json",
-            json.to_str().unwrap(),
-            "--report",
-            page.to_str().unwrap(),
-        ]);
-        assert!(run.status.success(), "{}", stderr(&run));
-        let value: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-        (run, value)
-    };
+    let (run, got) = evaluate_with(
+        &dir,
+        &prediction,
+        &truth,
+        &["--report", page.to_str().unwrap()],
+    );
+    assert!(run.status.success(), "{}", stderr(&run));
     assert!(stdout(&run).contains("clouds.html"));
     let html = std::fs::read_to_string(&page).unwrap();
     let n = got["confusion_classes"].as_array().unwrap().len();
@@ -442,7 +397,7 @@ fn reports_are_self_contained_pages_with_the_matrix_and_the_bars() {
         let line = format!("{:.3}", class["iou"].as_f64().unwrap());
         assert!(html.contains(&line), "the page shows IoU {line}");
     }
-    let shot = check_page(&dir, &page);
+    let shot = rendered_report(&dir, &page, (1000, 1400));
     assert!(
         dark_blue_pixels(&shot) > 2000,
         "the matrix is drawn ({} px)",
@@ -451,14 +406,12 @@ fn reports_are_self_contained_pages_with_the_matrix_and_the_bars() {
 
     let (prediction, truth) = damage_tables(&dir);
     let page = dir.path("damage.html");
-    let run = ashlar(&[
-        "evaluate",
-        prediction.to_str().unwrap(),
-        "--truth",
-        truth.to_str().unwrap(),
-        "--report",
-        page.to_str().unwrap(),
-    ]);
+    let (run, _) = evaluate_with(
+        &dir,
+        &prediction,
+        &truth,
+        &["--report", page.to_str().unwrap()],
+    );
     assert!(run.status.success(), "{}", stderr(&run));
     let html = std::fs::read_to_string(&page).unwrap();
     assert_eq!(
@@ -472,7 +425,7 @@ fn reports_are_self_contained_pages_with_the_matrix_and_the_bars() {
         html.contains("<td>0.400</td>"),
         "the grade accuracy is on the page"
     );
-    let shot = check_page(&dir, &page);
+    let shot = rendered_report(&dir, &page, (1000, 1400));
     assert!(
         dark_blue_pixels(&shot) > 2000,
         "the matrix is drawn ({} px)",

@@ -101,3 +101,37 @@ pub fn ascii_cloud(n: usize) -> String {
     }
     ply
 }
+
+/// Checks that the HTML report `page` is one self-contained page (no outside references,
+/// no scripts), that html5lib parses it in strict mode and that headless Chromium renders
+/// it in a `width × height` window; returns the screenshot.
+pub fn rendered_report(dir: &Scratch, page: &Path, window: (u32, u32)) -> image::RgbImage {
+    let html = std::fs::read_to_string(page).unwrap();
+    let outside = html.replace("xmlns=\"http://www.w3.org/2000/svg\"", "");
+    for external in ["http://", "https://", "<script", "<link"] {
+        assert!(
+            !outside.contains(external),
+            "the report refers outside itself: {external}"
+        );
+    }
+    let python = std::env::var("ASHLAR_PYTHON").unwrap_or_else(|_| "python3".to_owned());
+    let parse = std::process::Command::new(python)
+        .args([
+            "-c",
+            "import sys, html5lib; html5lib.HTMLParser(strict=True).parse(open(sys.argv[1], 'rb'))",
+        ])
+        .arg(page)
+        .output()
+        .expect("python runs");
+    assert!(parse.status.success(), "html5lib: {}", stderr(&parse));
+    let shot = dir.path("report.png");
+    let chromium = std::process::Command::new("chromium")
+        .args(["--headless", "--no-sandbox", "--disable-gpu"])
+        .arg(format!("--window-size={},{}", window.0, window.1))
+        .arg(format!("--screenshot={}", shot.display()))
+        .arg(format!("file://{}", page.display()))
+        .output()
+        .expect("chromium is installed by scripts/test.sh");
+    assert!(chromium.status.success(), "{}", stderr(&chromium));
+    image::open(&shot).unwrap().to_rgb8()
+}

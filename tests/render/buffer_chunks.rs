@@ -8,11 +8,13 @@
 
 use ashlar::model::{LabelSet, PointCloud, PointLabels};
 use ashlar::render::{
-    ColorMode, GpuContext, Picked, PointSize, Renderer, SceneRenderData, ViewCamera, ViewOptions,
+    ColorMode, GpuContext, Picked, PointSize, Renderer, SceneRenderData, ViewOptions,
     render_to_image,
 };
-use glam::{DVec3, Vec3};
+use glam::DVec3;
 use nalgebra::Vector3;
+
+use super::support::camera;
 
 const SIZE: [u32; 2] = [64, 64];
 const BACKGROUND: [u8; 3] = [0, 0, 0];
@@ -25,18 +27,6 @@ fn lattice(k: usize) -> ([f32; 3], (u32, u32)) {
     let x = (col as f32 + 0.5) / 32.0 - 1.0;
     let y = 1.0 - (row as f32 + 0.5) / 32.0;
     ([x, y, -1.0], (col, row))
-}
-
-fn camera() -> ViewCamera {
-    ViewCamera {
-        eye: Vec3::ZERO,
-        target: -Vec3::Z,
-        up: Vec3::Y,
-        fov_y_rad: std::f32::consts::FRAC_PI_2,
-        near: 0.1,
-        far: 100.0,
-        window: None,
-    }
 }
 
 fn options() -> ViewOptions {

@@ -7,28 +7,16 @@
 
 use ashlar::model::{LabelSet, Mesh, PointCloud, PointLabels};
 use ashlar::render::{
-    ColorMode, Marker, MarkerShape, Picked, PointSize, Renderer, SceneRenderData, ViewCamera,
-    ViewOptions, render_to_image,
+    ColorMode, Marker, MarkerShape, Picked, PointSize, Renderer, SceneRenderData, ViewOptions,
+    render_to_image,
 };
 use glam::{DVec3, Vec3};
 use nalgebra::Vector3;
 
-use super::support::gpu;
+use super::support::{camera, gpu};
 
 const SIZE: [u32; 2] = [64, 64];
 const BACKGROUND: [u8; 3] = [0, 0, 0];
-
-fn camera() -> ViewCamera {
-    ViewCamera {
-        eye: Vec3::ZERO,
-        target: -Vec3::Z,
-        up: Vec3::Y,
-        fov_y_rad: std::f32::consts::FRAC_PI_2,
-        near: 0.1,
-        far: 100.0,
-        window: None,
-    }
-}
 
 fn cloud(points: &[[f32; 3]], class: u16) -> PointCloud {
     let mut labels = PointLabels::unlabeled(points.len());

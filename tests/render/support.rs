@@ -22,6 +22,20 @@ pub fn gpu() -> &'static GpuContext {
     })
 }
 
+/// The camera of the synthetic scenes: at the origin looking along −z with a 90° field of
+/// view, so on a square target a point (x, y, −1) lands at NDC (x, y).
+pub fn camera() -> ashlar::render::ViewCamera {
+    ashlar::render::ViewCamera {
+        eye: glam::Vec3::ZERO,
+        target: -glam::Vec3::Z,
+        up: glam::Vec3::Y,
+        fov_y_rad: std::f32::consts::FRAC_PI_2,
+        near: 0.1,
+        far: 100.0,
+        window: None,
+    }
+}
+
 /// The small demo scene: folder and the scene loaded with the ground-truth point labels.
 pub struct Demo {
     /// Scene folder.
