@@ -10,6 +10,7 @@ pub mod colmap;
 pub mod csv;
 pub mod damage_table;
 pub mod detections;
+pub mod e57;
 pub mod error;
 pub mod folder_walk;
 pub mod gltf;
@@ -46,13 +47,19 @@ pub fn extension(path: &Path) -> String {
         .unwrap_or_default()
 }
 
-/// Reads a point cloud (PLY, LAS, LAZ); LAS classification codes map back to classes of
+/// Reads a point cloud (PLY, LAS, LAZ, E57); LAS classification codes map back to classes of
 /// `labels`.
 pub fn read_point_cloud(path: &Path, labels: &LabelSet) -> Result<PointCloud, FormatError> {
     match extension(path).as_str() {
         "ply" => ply::read_point_cloud(path),
         "las" | "laz" => las::read_las(path, labels),
-        other => Err(unsupported(path, "point cloud", other, "ply, las, laz")),
+        "e57" => Ok(e57::read_e57(path)?.cloud),
+        other => Err(unsupported(
+            path,
+            "point cloud",
+            other,
+            "ply, las, laz, e57",
+        )),
     }
 }
 

@@ -107,13 +107,20 @@ pub fn detect_scene(path: &Path) -> Result<SceneParts, FormatError> {
         return Err(FormatError::file(path, "no such file or folder"));
     }
     if path.is_file() {
-        return if super::extension(path) == "json" {
-            read_manifest(path)
-        } else {
-            Err(FormatError::file(
+        return match super::extension(path).as_str() {
+            "json" => read_manifest(path),
+            "e57" => Ok(SceneParts {
+                name: path
+                    .file_stem()
+                    .map_or_else(|| "scan".into(), |s| s.to_string_lossy().into_owned()),
+                layout: "e57".into(),
+                cloud: Some(path.to_owned()),
+                ..SceneParts::default()
+            }),
+            _ => Err(FormatError::file(
                 path,
-                "a scene is a folder or a scene.json manifest",
-            ))
+                "a scene is a folder, a scene.json manifest or an .e57 scan",
+            )),
         };
     }
     let manifest = path.join("scene.json");
@@ -147,8 +154,13 @@ pub fn detect_scene(path: &Path) -> Result<SceneParts, FormatError> {
     }
     Err(FormatError::file(
         path,
-        "no scene found: expected scene.json, a COLMAP workspace (images/ + sparse/0/), a Metashape cameras .xml, RealityCapture .xmp sidecars, a Bundler bundle.out with list.txt, or a point cloud (.ply, .las, .laz) or mesh (.glb, .gltf, .obj, .ply)",
+        "no scene found: expected scene.json, a COLMAP workspace (images/ + sparse/0/), a Metashape cameras .xml, RealityCapture .xmp sidecars, a Bundler bundle.out with list.txt, or a point cloud (.ply, .las, .laz, .e57) or mesh (.glb, .gltf, .obj, .ply)",
     ))
+}
+
+/// Whether `path` is an E57 scan or a folder of them (the cloud of a folder of scans).
+fn is_e57(path: &Path) -> bool {
+    super::extension(path) == "e57" || (path.is_dir() && !super::e57::e57_files(path).is_empty())
 }
 
 /// Layout 5: the one cloud and/or the one mesh in `dir`; `None` when it has neither, an
@@ -164,7 +176,7 @@ fn detect_loose_files(dir: &Path) -> Result<Option<SceneParts>, FormatError> {
     let (mut clouds, mut meshes) = (Vec::new(), Vec::new());
     for file in files {
         match super::extension(&file).as_str() {
-            "las" | "laz" => clouds.push(file),
+            "las" | "laz" | "e57" => clouds.push(file),
             "glb" | "gltf" | "obj" => meshes.push(file),
             "ply" if super::ply::has_faces(&file)? => meshes.push(file),
             "ply" => clouds.push(file),
@@ -185,7 +197,13 @@ fn detect_loose_files(dir: &Path) -> Result<Option<SceneParts>, FormatError> {
             ),
         )),
     };
-    let (cloud, mesh) = (one(clouds, "cloud")?, one(meshes, "mesh")?);
+    // Several scans of one site come as several .e57 files: the folder is their cloud.
+    let cloud = if clouds.len() > 1 && clouds.iter().all(|c| is_e57(c)) {
+        Some(dir.to_owned())
+    } else {
+        one(clouds, "cloud")?
+    };
+    let mesh = one(meshes, "mesh")?;
     if cloud.is_none() && mesh.is_none() {
         return Ok(None);
     }
@@ -281,7 +299,7 @@ fn cloud_and_mesh(dir: &Path) -> Result<(Option<PathBuf>, Option<PathBuf>), Form
             .cloned()
     };
     Ok((
-        with_ext(&["ply", "las", "laz"]),
+        with_ext(&["ply", "las", "laz", "e57"]),
         with_ext(&["glb", "gltf", "obj"]),
     ))
 }
@@ -391,7 +409,19 @@ fn read_parts(source: &Path, parts: &SceneParts) -> Result<Scene, FormatError> {
         }
     }
     if let Some(cloud) = &parts.cloud {
-        scene.cloud = Some(read_point_cloud(cloud, &scene.labels)?);
+        scene.cloud = Some(if is_e57(cloud) {
+            let read = super::e57::read_e57(cloud)?;
+            if read.skipped > 0 {
+                scene.notes.push(format!(
+                    "{}: {} points without a valid position (no range) were left out",
+                    cloud.display(),
+                    read.skipped
+                ));
+            }
+            read.cloud
+        } else {
+            read_point_cloud(cloud, &scene.labels)?
+        });
     }
     if let Some(mesh) = &parts.mesh {
         scene.mesh = Some(read_mesh(mesh)?);

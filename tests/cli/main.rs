@@ -8,6 +8,7 @@ mod cloudcompare;
 mod crash_save;
 mod damage_review;
 mod demo_scene;
+mod e57;
 mod evaluate;
 mod export;
 mod info;

@@ -1,0 +1,139 @@
+//! E57 scans as scenes, read against files written by pye57 (libE57Format, the format's
+//! reference implementation) with the expected world coordinates computed by numpy
+//! (`scripts/make_e57_fixture.py`): poses applied, colours and intensity, a folder of
+//! several scans, and bad files.
+
+use std::path::{Path, PathBuf};
+
+use ashlar::model::LabelSet;
+use serde_json::Value;
+
+use crate::support::*;
+
+/// Writes the fixture into `dir` and returns the file and the expected values.
+fn fixture(dir: &Scratch, name: &str) -> (PathBuf, Value) {
+    let (file, expected) = (dir.path(name), dir.path(&format!("{name}.json")));
+    std::fs::create_dir_all(file.parent().unwrap()).unwrap();
+    let python = std::env::var("ASHLAR_PYTHON").unwrap_or_else(|_| "python3".to_owned());
+    let run = std::process::Command::new(python)
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/scripts/make_e57_fixture.py"
+        ))
+        .arg(&file)
+        .arg(&expected)
+        .output()
+        .expect("python3 with pye57 (scripts/test.sh installs it)");
+    assert!(run.status.success(), "{}", stderr(&run));
+    let value = serde_json::from_str(&std::fs::read_to_string(&expected).unwrap()).unwrap();
+    std::fs::remove_file(&expected).unwrap();
+    (file, value)
+}
+
+/// Every point at its expected world position (within 10 µm: positions are f32 about the
+/// cloud origin), colours as written, the
+/// intensity-only scan in grey of its intensity.
+fn check_cloud(path: &Path, expected: &Value, copies: usize) {
+    let cloud = ashlar::io::read_point_cloud(path, &LabelSet::heritage_default()).unwrap();
+    let world = expected["world"].as_array().unwrap();
+    assert_eq!(cloud.len(), copies * world.len());
+    let colours = expected["colours"].as_array().unwrap();
+    let intensity = expected["intensity"].as_array().unwrap();
+    let got_colours = cloud.colors.as_ref().expect("colours");
+    for copy in 0..copies {
+        for (k, want) in world.iter().enumerate() {
+            let i = copy * world.len() + k;
+            let p = cloud.world_position(i);
+            for (axis, w) in want.as_array().unwrap().iter().enumerate() {
+                let w = w.as_f64().unwrap();
+                assert!(
+                    (p[axis] - w).abs() < 1e-6,
+                    "point {i} axis {axis}: {} vs {w}",
+                    p[axis]
+                );
+            }
+            let colour = got_colours[i];
+            if k < colours.len() {
+                let c: Vec<u64> = colours[k]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|v| v.as_u64().unwrap())
+                    .collect();
+                assert_eq!(colour.map(u64::from).to_vec(), c, "point {i} colour");
+            } else {
+                // Grey of the intensity, normalized by the scan's intensity limits (written
+                // as the values' minimum and maximum).
+                let values: Vec<f64> = intensity.iter().map(|v| v.as_f64().unwrap()).collect();
+                let (lo, hi) = values
+                    .iter()
+                    .fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+                let grey = (255.0 * (values[k - colours.len()] - lo) / (hi - lo)).round();
+                assert!(
+                    colour[0] == colour[1] && colour[1] == colour[2],
+                    "grey at {i}"
+                );
+                assert!(
+                    (f64::from(colour[0]) - grey).abs() <= 1.0,
+                    "point {i}: {colour:?} vs {grey}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn an_e57_file_is_a_scene_with_its_scans_in_world_coordinates() {
+    let dir = Scratch::new("e57-file");
+    let (file, expected) = fixture(&dir, "site.e57");
+    check_cloud(&file, &expected, 1);
+    let run = ashlar(&["info", file.to_str().unwrap(), "--json"]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let info: Value = serde_json::from_str(&stdout(&run)).unwrap();
+    assert_eq!(info["points"], 1500, "{info}");
+    // A folder holding the scan is a scene too.
+    let folder = dir.path("scan");
+    std::fs::create_dir_all(&folder).unwrap();
+    std::fs::copy(&file, folder.join("site.e57")).unwrap();
+    let run = ashlar(&["info", folder.to_str().unwrap(), "--json"]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let info: Value = serde_json::from_str(&stdout(&run)).unwrap();
+    assert_eq!(info["points"], 1500);
+}
+
+#[test]
+fn a_folder_of_e57_files_is_one_scene_of_all_their_scans() {
+    let dir = Scratch::new("e57-folder");
+    let (first, expected) = fixture(&dir, "scans/a.e57");
+    std::fs::copy(&first, dir.path("scans/b.e57")).unwrap();
+    let run = ashlar(&["info", dir.path("scans").to_str().unwrap(), "--json"]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let info: Value = serde_json::from_str(&stdout(&run)).unwrap();
+    assert_eq!(info["points"], 3000);
+    let scene = ashlar::io::scene::load_scene(
+        &dir.path("scans"),
+        &ashlar::io::scene::SceneOverrides::default(),
+    )
+    .unwrap();
+    let cloud = scene.cloud.unwrap();
+    assert_eq!(cloud.len(), 3000);
+    check_cloud(&first, &expected, 1);
+}
+
+#[test]
+fn a_damaged_e57_is_refused_naming_the_file() {
+    let dir = Scratch::new("e57-bad");
+    let (file, _) = fixture(&dir, "site.e57");
+    let bytes = std::fs::read(&file).unwrap();
+    let cut = dir.write("cut.e57", &bytes[..bytes.len() / 2]);
+    let garbage = dir.write("garbage.e57", b"not an e57 file at all, just text");
+    for bad in [&cut, &garbage] {
+        let run = ashlar(&["info", bad.to_str().unwrap()]);
+        assert!(!run.status.success());
+        let message = stderr(&run);
+        assert!(
+            message.contains(bad.to_str().unwrap()) && message.contains("E57"),
+            "{message}"
+        );
+    }
+}
