@@ -25,6 +25,9 @@ const MODE_INSTANCE: u32 = 2u;
 const MODE_SOURCE: u32 = 3u;
 const MODE_CONFIDENCE: u32 = 4u;
 const MODE_NORMAL: u32 = 5u;
+const MODE_TINT: u32 = 6u;
+// How much of the class colour a tinted labelled point or triangle takes.
+const TINT: f32 = 0.6;
 // Id buffer: kind in the top two bits, index below.
 const ID_POINT: u32 = 0x40000000u;
 const ID_TRIANGLE: u32 = 0x80000000u;

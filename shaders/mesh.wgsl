@@ -62,6 +62,14 @@ fn vs_main(@builtin(vertex_index) vertex: u32) -> VertexOut {
         case MODE_NORMAL: {
             color = 0.5 * normal_world + 0.5;
         }
+        case MODE_TINT: {
+            if me < arrayLength(&vertex_colors) {
+                color = unpack4x8unorm(vertex_colors[me]).rgb;
+            }
+            if label.x != 0u && label.x < arrayLength(&palette) {
+                color = mix(color, unpack4x8unorm(palette[label.x]).rgb, TINT);
+            }
+        }
         default: {
             if me < arrayLength(&vertex_colors) {
                 color = unpack4x8unorm(vertex_colors[me]).rgb;

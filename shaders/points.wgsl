@@ -90,6 +90,12 @@ fn point_color(index: u32) -> vec3<f32> {
         case MODE_NORMAL: {
             color = 0.5 * unpack4x8snorm(look.y).xyz + 0.5;
         }
+        case MODE_TINT: {
+            let class_id = label.x & 0xffffu;
+            if class_id != 0u {
+                color = mix(color, class_color(class_id), TINT);
+            }
+        }
         default: {}
     }
     return color;

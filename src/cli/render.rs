@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! ashlar render SCENE --view 3d [--camera EX,EY,EZ,TX,TY,TZ,UX,UY,UZ | --from-image NAME]
-//!               [--color class|rgb|instance|source|confidence|normal] [--size WxH] [--edl]
+//!               [--color class|rgb|tint|instance|source|confidence|normal] [--size WxH] [--edl]
 //!               [--labels CLOUD.ply] [--point-size PX] [--no-mesh] [--no-points]
 //!               [--no-frusta] [--frames N] --out PNG
 //! ashlar render SCENE --view image:NAME [--masks DIR] [--labels CLOUD.ply]
@@ -98,6 +98,8 @@ pub enum ColorArg {
     Confidence,
     /// Normals.
     Normal,
+    /// The cloud's colours, labelled points tinted by class.
+    Tint,
 }
 
 /// Parses a `--color` value.
@@ -109,9 +111,10 @@ fn parse_color(text: &str) -> Result<ColorArg, String> {
         "source" => ColorArg::Source,
         "confidence" => ColorArg::Confidence,
         "normal" => ColorArg::Normal,
+        "tint" => ColorArg::Tint,
         other => {
             return Err(format!(
-                "`{other}` is not one of class, rgb, instance, source, confidence, normal"
+                "`{other}` is not one of class, rgb, tint, instance, source, confidence, normal"
             ));
         }
     })

@@ -177,6 +177,9 @@ pub enum ColorMode {
     Confidence,
     /// The normal as RGB (`0.5 n + 0.5`).
     Normal,
+    /// The cloud's own colours with each labelled point tinted by its class colour, so the
+    /// site stays recognizable under its labels.
+    Tint,
 }
 
 impl ColorMode {
@@ -189,6 +192,7 @@ impl ColorMode {
             Self::Source => 3,
             Self::Confidence => 4,
             Self::Normal => 5,
+            Self::Tint => 6,
         }
     }
 }

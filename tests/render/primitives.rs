@@ -113,6 +113,31 @@ fn label_updates_upload_only_their_range() {
     assert_eq!(rgb(&after, 16, 32), vegetation);
 }
 
+/// The tint mode keeps an unlabeled point's own colour and mixes a labelled one's with its
+/// class colour, 60 % class: white (235) with vegetation (40, 200, 60) gives
+/// 0.4 · 235 + 0.6 · (40, 200, 60) = (118, 214, 130).
+#[test]
+fn tint_mixes_labelled_points_with_their_class_colour() {
+    let ctx = gpu();
+    let mut points = cloud(&[[0.5, 0.0, -1.0], [-0.5, 0.0, -1.0]], 0);
+    points.labels.class[1] = 4;
+    let mut renderer = renderer_for(Some(&points), None, wgpu::TextureFormat::Rgba8Unorm);
+    let opts = ViewOptions {
+        color_mode: ColorMode::Tint,
+        ..options(6.0)
+    };
+    let image = render_to_image(ctx, &mut renderer, &camera(), &opts, SIZE).unwrap();
+    assert_eq!(
+        rgb(&image, 48, 32),
+        [235, 235, 235],
+        "unlabeled: its own colour"
+    );
+    let tinted = rgb(&image, 16, 32);
+    for (got, want) in tinted.iter().zip([118u8, 214, 130]) {
+        assert!(got.abs_diff(want) <= 1, "tinted {tinted:?}");
+    }
+}
+
 #[test]
 fn point_budget_draws_exactly_that_many_points() {
     let ctx = gpu();

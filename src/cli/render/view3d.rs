@@ -52,6 +52,7 @@ pub fn color_mode(arg: ColorArg) -> ColorMode {
         ColorArg::Source => ColorMode::Source,
         ColorArg::Confidence => ColorMode::Confidence,
         ColorArg::Normal => ColorMode::Normal,
+        ColorArg::Tint => ColorMode::Tint,
     }
 }
 

@@ -55,6 +55,8 @@ pub struct View3d {
     last_pick: Option<(egui::Pos2, ViewCamera)>,
     /// Labels drawn instead of the document's (the damage grades), with their palette.
     class_override: Option<PointLabels>,
+    /// The colour mode to go back to when the override ends.
+    mode_before_override: Option<ColorMode>,
 }
 
 impl View3d {
@@ -89,9 +91,12 @@ impl View3d {
             camera: home.clone(),
             home,
             diagonal_m: (hi - lo).length().max(1e-3),
-            // Labels are what the user edits; a mesh under a cloud would hide its points.
+            // The site's own colours with the labels the user edits tinted over them; eye-dome
+            // lighting gives a cloud without normals its shape; a mesh under a cloud would
+            // hide its points.
             options: ViewOptions {
-                color_mode: ColorMode::Class,
+                color_mode: ColorMode::Tint,
+                edl: scene.cloud.as_ref().is_some_and(|c| c.normals.is_none()),
                 show_mesh: scene.cloud.is_none(),
                 ..ViewOptions::default()
             },
@@ -100,12 +105,14 @@ impl View3d {
             lasso: Vec::new(),
             last_pick: None,
             class_override: None,
+            mode_before_override: None,
         }
     }
 
     /// Draws the points with these classes and `palette` instead of the labels being
     /// edited (the Damage tab's grade colours), or, with `None`, the labels again in the
-    /// scene's `scene_palette`. Switches to the class colour mode when an override is set.
+    /// scene's `scene_palette`. Switches to the class colour mode while an override is set,
+    /// and back to the mode before it when it ends.
     pub fn set_class_override(
         &mut self,
         classes: Option<Vec<u16>>,
@@ -122,7 +129,11 @@ impl View3d {
             ..PointLabels::unlabeled(points)
         });
         if self.class_override.is_some() {
+            self.mode_before_override
+                .get_or_insert(self.options.color_mode);
             self.options.color_mode = ColorMode::Class;
+        } else if let Some(mode) = self.mode_before_override.take() {
+            self.options.color_mode = mode;
         }
         if let Some(gpu) = &self.gpu {
             let shown = if self.class_override.is_some() {

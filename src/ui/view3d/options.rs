@@ -4,7 +4,8 @@
 use crate::render::{ColorMode, PointSize, ViewOptions};
 
 /// The colour modes offered, with their names.
-pub const COLOR_MODES: [(ColorMode, &str); 6] = [
+pub const COLOR_MODES: [(ColorMode, &str); 7] = [
+    (ColorMode::Tint, "RGB with labels"),
     (ColorMode::Class, "class"),
     (ColorMode::Rgb, "RGB"),
     (ColorMode::Instance, "instance"),
