@@ -15,8 +15,8 @@ struct Frame {
     selected_camera: u32,
     proj_scale_y: f32,
     mesh_lit: u32,
+    hidden_camera: u32,
     pad0: u32,
-    pad1: u32,
 }
 
 // Colour modes (`ColorMode` in src/render/view.rs); 0 is the cloud's own RGB.

@@ -31,6 +31,10 @@ fn vs_main(@builtin(vertex_index) vertex: u32, @builtin(instance_index) index: u
     let k = which[vertex];
     var out: VertexOut;
     out.position = frame.clip_from_world * vec4<f32>(quads[index].corners[k].xyz, 1.0);
+    if quads[index].id == (ID_CAMERA | frame.hidden_camera) {
+        // Outside the clip volume: the camera looked through draws nothing.
+        out.position = vec4<f32>(2.0, 2.0, 2.0, 1.0);
+    }
     out.uv = uvs[k];
     out.layer = quads[index].layer;
     out.id = quads[index].id;

@@ -54,6 +54,14 @@ fn vs_main(@builtin(vertex_index) vertex: u32, @builtin(instance_index) index: u
     let c = mix(ca, cb, k.x);
     let offset_ndc = normal * k.y * WIDTH_PX / frame.viewport_px;
     var color = unpack4x8unorm(s.color);
+    if s.id == (ID_CAMERA | frame.hidden_camera) {
+        // Outside the clip volume: the camera looked through draws nothing.
+        var hidden: VertexOut;
+        hidden.position = vec4<f32>(2.0, 2.0, 2.0, 1.0);
+        hidden.color = vec4<f32>(0.0);
+        hidden.id = s.id;
+        return hidden;
+    }
     if s.id == (ID_CAMERA | frame.selected_camera) {
         color = vec4<f32>(1.0, 0.9, 0.1, 1.0);
     }

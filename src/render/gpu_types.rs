@@ -31,8 +31,10 @@ pub struct FrameUniform {
     pub proj_scale_y: f32,
     /// 1 for lit mesh shading.
     pub mesh_lit: u32,
+    /// Camera whose frustum is not drawn (the one looked through), `u32::MAX` for none.
+    pub hidden_camera: u32,
     /// Padding to 16 bytes.
-    pub pad: [u32; 2],
+    pub pad: u32,
 }
 const _: () = assert!(size_of::<FrameUniform>() == 176);
 

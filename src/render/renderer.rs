@@ -165,7 +165,11 @@ impl Renderer {
                 .unwrap_or(u32::MAX),
             proj_scale_y: clip_from_view.y_axis.y,
             mesh_lit: u32::from(options.mesh_shading == MeshShading::Lit),
-            pad: [0; 2],
+            hidden_camera: options
+                .hidden_camera
+                .and_then(|i| u32::try_from(i).ok())
+                .unwrap_or(u32::MAX),
+            pad: 0,
         };
         queue.write_buffer(&self.frame, 0, bytemuck::bytes_of(&frame));
         self.composite.update(

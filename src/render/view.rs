@@ -90,6 +90,36 @@ impl ViewCamera {
         }
     }
 
+    /// A navigable view through a photo's camera: its eye, viewing direction, up and
+    /// vertical field of view (a panorama looks along its forward axis with 60°), orbiting
+    /// about the point of the viewing ray nearest to `focus` (the scene's centre), in front
+    /// of the camera.
+    pub fn through_photo(camera: &Camera, origin: glam::DVec3, focus: Vec3, radius: f32) -> Self {
+        let pose = &camera.camera_from_world;
+        let center = pose.center_in_world();
+        let forward = pose.direction_to_world(&nalgebra::Vector3::z());
+        let down = pose.direction_to_world(&nalgebra::Vector3::y());
+        let eye = (glam::DVec3::new(center.x, center.y, center.z) - origin).as_vec3();
+        let forward = Vec3::new(forward.x as f32, forward.y as f32, forward.z as f32);
+        let fov_y_rad = if camera.model.is_panorama() {
+            60f32.to_radians()
+        } else {
+            let fy = camera.focal_lengths_px()[1].max(1e-6);
+            (2.0 * (0.5 * f64::from(camera.height) / fy).atan()) as f32
+        };
+        let radius = radius.max(1e-3);
+        let along = (focus - eye).dot(forward).max(0.05 * radius);
+        Self {
+            eye,
+            target: eye + forward * along,
+            up: -Vec3::new(down.x as f32, down.y as f32, down.z as f32),
+            fov_y_rad,
+            near: (1e-3 * along).max(1e-4 * radius),
+            far: along + 10.0 * radius,
+            window: None,
+        }
+    }
+
     /// The pinhole of a photo's camera (pose and principal point; distortion is left to
     /// [`super::render_photo_view`]), with `window` covering the undistorted image.
     pub fn from_photo(camera: &Camera, origin: glam::DVec3, window: ImageWindow) -> Self {
@@ -279,6 +309,8 @@ pub struct ViewOptions {
     pub highlight_point: Option<u32>,
     /// The camera whose frustum is drawn highlighted.
     pub selected_image: Option<usize>,
+    /// The camera whose frustum is not drawn (the view looks through it).
+    pub hidden_camera: Option<usize>,
     /// World-space markers (prompt points, picks, ghost markers for missing objects).
     pub markers: Vec<Marker>,
     /// LOD: at most this many points drawn per frame (a uniform, deterministic sample).
@@ -301,6 +333,7 @@ impl Default for ViewOptions {
             show_frusta: true,
             highlight_point: None,
             selected_image: None,
+            hidden_camera: None,
             markers: Vec::new(),
             // Interactive on lavapipe at a few frames per second (BENCHMARKS.md); a real GPU
             // draws every point of the 8 M benchmark scene well within a frame.

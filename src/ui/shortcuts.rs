@@ -51,6 +51,8 @@ pub enum Action {
     Open,
     /// Run propagation.
     Propagate,
+    /// Put the 3D view at the current photo's camera.
+    LookThroughPhoto,
     /// Show or hide the mask overlay.
     ToggleMasks,
     /// Show or hide the projected cloud points.
@@ -210,6 +212,11 @@ pub const SHORTCUTS: &[Shortcut] = &[
         action: Action::FrameScene,
         keys: &[key(Key::F)],
         help: "3D view: frame the whole scene",
+    },
+    Shortcut {
+        action: Action::LookThroughPhoto,
+        keys: &[key(Key::C)],
+        help: "3D view: look through the current photo's camera",
     },
     Shortcut {
         action: Action::Help,

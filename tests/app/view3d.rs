@@ -250,3 +250,50 @@ fn hovering_a_photo_pixel_finds_the_point_seen_there() {
         "point {point} projects {off:.1} px from the hovered pixel"
     );
 }
+
+/// "Look through photo" (C) puts the 3D view at the photo's camera: the point drawn at the
+/// view's centre projects near the photo's centre (the photo's own frustum, which the eye
+/// sits in, is not drawn over it), and the view's target lies ahead on the photo's
+/// viewing axis.
+#[test]
+fn c_looks_through_the_current_photo() {
+    let (mut harness, rect) = opened_demo("view3d-look", 1.0);
+    let ctx = harness.ctx.clone();
+    harness
+        .state_mut()
+        .workspace_mut()
+        .unwrap()
+        .select_image(&ctx, 2);
+    harness.run_steps(2);
+    harness.key_press(egui::Key::C);
+    harness.run_steps(3);
+    harness.render().unwrap();
+    let centre = rect.center();
+    let point = grid(Rect::from_center_size(centre, egui::vec2(40.0, 40.0)), 4.0)
+        .find_map(|pos| {
+            harness.hover_at(pos);
+            harness.step();
+            harness.state().workspace().unwrap().hovered_point()
+        })
+        .expect("the photo's camera sees cloud points at the view's centre");
+    let ws = harness.state().workspace().unwrap();
+    let scene = ws.scene();
+    let camera = &scene.images[2].camera;
+    let world = scene.cloud.as_ref().unwrap().world_position(point as usize);
+    let [u, v] = camera
+        .project(&world)
+        .expect("the point at the view's centre is in the photo");
+    let (w, h) = (f64::from(camera.width), f64::from(camera.height));
+    let off = ((u - 0.5 * w) / w).hypot((v - 0.5 * h) / h);
+    assert!(
+        off < 0.1,
+        "drawn at the view's centre, seen at ({u:.0}, {v:.0}) in the photo"
+    );
+    let target = ws.camera_target();
+    let target = nalgebra::Vector3::new(target.x, target.y, target.z);
+    let ahead = camera.camera_from_world.transform_point(&target);
+    assert!(
+        ahead.z > 0.0 && ahead.x.hypot(ahead.y) < 1e-3 * ahead.z,
+        "target in the camera frame {ahead:?}"
+    );
+}

@@ -57,6 +57,9 @@ pub struct View3d {
     class_override: Option<PointLabels>,
     /// The colour mode to go back to when the override ends.
     mode_before_override: Option<ColorMode>,
+    /// The photo looked through and the eye it put the camera at: its frustum is hidden
+    /// while the camera stays there.
+    looking_through: Option<(usize, Vec3)>,
 }
 
 impl View3d {
@@ -106,6 +109,7 @@ impl View3d {
             last_pick: None,
             class_override: None,
             mode_before_override: None,
+            looking_through: None,
         }
     }
 
@@ -190,10 +194,27 @@ impl View3d {
         self.camera = self.home.clone();
     }
 
-    /// The view's options (point size, EDL, colour mode, frusta).
-    pub fn options_ui(&mut self, ui: &mut egui::Ui) {
-        if options::ui(ui, &mut self.options, self.has_mesh) {
-            self.frame_scene();
+    /// Looks through the camera of `image` of `scene` (orbiting about the scene's centre
+    /// seen along it).
+    pub fn look_through(&mut self, scene: &Scene, image: usize) {
+        if let Some(photo) = scene.images.get(image) {
+            self.camera = ViewCamera::through_photo(
+                &photo.camera,
+                self.origin,
+                self.home.target,
+                0.5 * self.diagonal_m,
+            );
+            self.looking_through = Some((image, self.camera.eye));
+        }
+    }
+
+    /// The view's options (point size, EDL, colour mode, frusta); "Look through photo"
+    /// looks through `current`'s camera.
+    pub fn options_ui(&mut self, ui: &mut egui::Ui, scene: &Scene, current: usize) {
+        match options::ui(ui, &mut self.options, self.has_mesh) {
+            Some(options::ViewRequest::FrameScene) => self.frame_scene(),
+            Some(options::ViewRequest::LookThroughPhoto) => self.look_through(scene, current),
+            None => {}
         }
     }
 
@@ -244,6 +265,11 @@ impl View3d {
         self.hover(&gpu, &response, to_px);
         self.options.highlight_point = highlight.or(self.hovered_point);
         self.options.selected_image = self.selected_image;
+        let eye = self.camera.eye;
+        self.options.hidden_camera = self
+            .looking_through
+            .filter(|(_, at)| at.distance(eye) <= 1e-6 * self.diagonal_m)
+            .map(|(image, _)| image);
         ui.painter().add(egui_wgpu::Callback::new_paint_callback(
             rect,
             SceneCallback {

@@ -22,9 +22,9 @@ fn mode_name(mode: ColorMode) -> &'static str {
         .map_or("?", |(_, name)| name)
 }
 
-/// Draws the settings; returns whether "Frame scene" was clicked. `has_mesh` shows the
-/// mesh toggle.
-pub fn ui(ui: &mut egui::Ui, options: &mut ViewOptions, has_mesh: bool) -> bool {
+/// Draws the settings; returns the camera move clicked, if any. `has_mesh` shows the mesh
+/// toggle.
+pub fn ui(ui: &mut egui::Ui, options: &mut ViewOptions, has_mesh: bool) -> Option<ViewRequest> {
     ui.heading("3D view");
     egui::ComboBox::from_label("colour")
         .selected_text(mode_name(options.color_mode))
@@ -57,5 +57,20 @@ pub fn ui(ui: &mut egui::Ui, options: &mut ViewOptions, has_mesh: bool) -> bool 
         }
         ui.checkbox(&mut options.show_frusta, "cameras");
     });
-    ui.button("Frame scene (F)").clicked()
+    // One under the other: side by side they would widen the panel.
+    if ui.button("Frame scene (F)").clicked() {
+        return Some(ViewRequest::FrameScene);
+    }
+    ui.button("Look through photo (C)")
+        .clicked()
+        .then_some(ViewRequest::LookThroughPhoto)
+}
+
+/// A camera move asked for in the settings.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ViewRequest {
+    /// Frame the whole scene.
+    FrameScene,
+    /// Look through the current photo's camera.
+    LookThroughPhoto,
 }

@@ -66,6 +66,10 @@ impl Workspace {
                 self.photo.overlay_dirty = true;
             }
             Action::FrameScene => self.view3d.frame_scene(),
+            Action::LookThroughPhoto => {
+                let image = self.photo.current;
+                self.view3d.look_through(&self.scene, image);
+            }
             Action::Save => self.save(false, ctx),
             Action::SaveAs => self.save(true, ctx),
             _ => {}

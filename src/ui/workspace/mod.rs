@@ -415,7 +415,7 @@ impl Workspace {
         });
         self.partial_toggle(ui);
         ui.separator();
-        self.view3d.options_ui(ui);
+        self.view3d.options_ui(ui, &self.scene, self.photo.current);
         ui.separator();
         let can_run = self.scene.cloud.is_some()
             && (0..self.scene.images.len()).any(|i| self.doc.is_labeled(i));
