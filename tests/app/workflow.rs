@@ -190,12 +190,18 @@ fn prompt_accept_propagate_and_undo_on_the_demo_scene() {
     let propagated = ws.document().clone();
     support::snapshot(&mut harness, "propagated");
 
-    // Undo the propagation: the point labels are exactly the ones before it.
+    // Undo the propagation: the point labels are exactly the ones before it, and its
+    // Table 2 goes with it.
     harness.key_press_modifiers(Modifiers::COMMAND, egui::Key::Z);
     harness.run_steps(2);
     assert_eq!(
         harness.state().workspace().unwrap().document(),
         &before_propagation
+    );
+    assert_eq!(
+        harness.state().workspace().unwrap().propagation().summary,
+        None,
+        "the undone run's Table 2 is not shown"
     );
     // Undo the accept: the photo is unlabeled again; redo brings it back.
     harness.key_press_modifiers(Modifiers::COMMAND, egui::Key::Z);
@@ -212,6 +218,11 @@ fn prompt_accept_propagate_and_undo_on_the_demo_scene() {
     harness.key_press_modifiers(Modifiers::COMMAND | Modifiers::SHIFT, egui::Key::Z);
     harness.run_steps(2);
     assert_eq!(harness.state().workspace().unwrap().document(), &propagated);
+    assert_eq!(
+        harness.state().workspace().unwrap().propagation().summary,
+        Some(summary),
+        "redo shows the run's Table 2 again"
+    );
 
     // "Photo annotated in part" marks the labelled photo partial, as an undoable edit.
     harness.get_by_label("Photo annotated in part").click();

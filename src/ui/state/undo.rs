@@ -6,6 +6,7 @@
 //! Undo writes the `before` values back, redo the `after` values; a new edit clears the
 //! redo stack, and the stack keeps at most [`UndoStack::limit`] edits.
 
+use crate::algo::summary::PropagationSummary;
 use crate::model::{LabelSource, PointLabels};
 
 use super::document::Document;
@@ -149,6 +150,8 @@ pub struct Edit {
     pub next_instance: Option<(u32, u32)>,
     /// A photo marked as annotated in part (`true`) or completely, by this edit.
     pub partial: Option<(usize, bool)>,
+    /// The seed 002 Table 2 of the propagation this edit applied, shown while it is.
+    pub summary: Option<PropagationSummary>,
 }
 
 impl Edit {
@@ -232,6 +235,12 @@ impl UndoStack {
         edit.apply(doc, false);
         self.undo.push(edit);
         self.undo.last()
+    }
+
+    /// The Table 2 of the latest propagation still applied (`None` after undoing every
+    /// propagation).
+    pub fn applied_summary(&self) -> Option<&PropagationSummary> {
+        self.undo.iter().rev().find_map(|e| e.summary.as_ref())
     }
 
     /// The label of the edit Ctrl+Z would undo.

@@ -189,6 +189,7 @@ impl Workspace {
             }
             None => self.status = "nothing to undo".into(),
         }
+        self.propagation.panel.summary = self.undo.applied_summary().cloned();
         self.photo.overlay_dirty = true;
     }
 
@@ -206,6 +207,7 @@ impl Workspace {
             }
             None => self.status = "nothing to redo".into(),
         }
+        self.propagation.panel.summary = self.undo.applied_summary().cloned();
         self.photo.overlay_dirty = true;
     }
 

@@ -180,7 +180,7 @@ impl Workspace {
                     let (labels, report) = *done;
                     let cancelled = report.growing.as_ref().is_some_and(|g| g.cancelled);
                     let waves = report.growing.as_ref().map_or(0, |g| g.waves);
-                    let edit = self.doc.set_point_labels(labels, "propagate");
+                    let mut edit = self.doc.set_point_labels(labels, "propagate");
                     self.status = format!(
                         "{} {} points from the photos, grown in {waves} waves{}",
                         if cancelled {
@@ -193,8 +193,9 @@ impl Workspace {
                     );
                     self.propagation.panel.warnings =
                         report.warnings.iter().map(ToString::to_string).collect();
-                    self.propagation.panel.summary = Some(report.summary);
+                    edit.summary = Some(report.summary);
                     self.record(edit);
+                    self.propagation.panel.summary = self.undo.applied_summary().cloned();
                     self.view3d.labels_changed(Some(all));
                     return;
                 }
