@@ -31,6 +31,8 @@ pub struct AppOptions {
     /// Where autosaves go (and crashed sessions' autosaves are found); `None` turns
     /// autosave off.
     pub autosave_dir: Option<PathBuf>,
+    /// Where to log every frame's times ([`super::frame_log`]; default `$ASHLAR_FRAME_LOG`).
+    pub frame_log: Option<PathBuf>,
 }
 
 impl Default for AppOptions {
@@ -48,6 +50,9 @@ impl Default for AppOptions {
             demo,
             settings_path: Settings::default_path(),
             autosave_dir: Autosave::default_location().map(|a| a.root().to_path_buf()),
+            frame_log: std::env::var_os(super::frame_log::FRAME_LOG_VAR)
+                .filter(|v| !v.is_empty())
+                .map(PathBuf::from),
         }
     }
 }
@@ -75,6 +80,7 @@ pub struct AshlarApp {
     exit: Exit,
     recoverable: Vec<RecoverableAutosave>,
     gpu: Option<egui_wgpu::RenderState>,
+    frame_log: Option<super::frame_log::FrameLog>,
 }
 
 impl AshlarApp {
@@ -91,7 +97,12 @@ impl AshlarApp {
             .as_ref()
             .map(|dir| Autosave::new(dir).find_recoverable_autosaves())
             .unwrap_or_default();
+        let frame_log = options
+            .frame_log
+            .as_deref()
+            .and_then(super::frame_log::FrameLog::create);
         let mut app = Self {
+            frame_log,
             recoverable,
             gpu: cc.wgpu_render_state.clone(),
             screen: Screen::Start { error: None },
@@ -448,6 +459,17 @@ enum Leave {
 
 impl eframe::App for AshlarApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        let start = std::time::Instant::now();
+        self.frame(ui);
+        if let Some(log) = &mut self.frame_log {
+            log.frame(start);
+        }
+    }
+}
+
+impl AshlarApp {
+    /// One frame of the app.
+    fn frame(&mut self, ui: &mut egui::Ui) {
         let ctx = ui.ctx().clone();
         self.poll_loading(&ctx);
         self.global_keys(&ctx);

@@ -8,6 +8,7 @@
 
 pub mod app;
 pub mod damage_panel;
+pub mod frame_log;
 mod help;
 pub mod image_strip;
 pub mod image_view;

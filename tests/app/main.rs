@@ -45,3 +45,26 @@ fn the_interface_scale_chosen_in_the_view_menu_applies_and_is_remembered() {
     reopened.run();
     assert_eq!(reopened.ctx.zoom_factor(), 2.0);
 }
+
+#[test]
+fn the_frame_log_gets_one_line_per_frame() {
+    let log = support::temp_dir("frame-log").join("frames.tsv");
+    let options = ashlar::ui::AppOptions {
+        frame_log: Some(log.clone()),
+        ..support::options(None)
+    };
+    let mut harness = support::harness(options);
+    harness.run_steps(5);
+    drop(harness);
+    let text = std::fs::read_to_string(&log).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "interval_ms\tbuild_ms");
+    assert!(lines.len() > 5, "{text}");
+    for line in &lines[1..] {
+        let times: Vec<f64> = line.split('\t').map(|v| v.parse().unwrap()).collect();
+        assert!(
+            times.len() == 2 && times.iter().all(|t| *t >= 0.0),
+            "{line}"
+        );
+    }
+}

@@ -40,6 +40,7 @@ pub fn options(demo_dir: Option<PathBuf>) -> AppOptions {
         demo: tiny_demo(demo_dir.unwrap_or_else(|| temp_dir("unused").join("demo"))),
         settings_path: None,
         autosave_dir: None,
+        frame_log: None,
     }
 }
 
