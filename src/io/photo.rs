@@ -109,6 +109,13 @@ impl PhotoCache {
         Some(pixels)
     }
 
+    /// Whether the photo at `path` in `grid` is held (without marking it used).
+    pub fn contains(&self, path: &Path, grid: PixelGrid) -> bool {
+        self.lock()
+            .iter()
+            .any(|(p, g, _)| (p.as_path(), *g) == (path, grid))
+    }
+
     /// Photos held now.
     pub fn len(&self) -> usize {
         self.lock().len()

@@ -1,7 +1,8 @@
-//! A photo larger than the GPU's texture limit opens, tiled, and looks as it does in one
-//! texture. The limit here is the one egui reports, lowered to 1024 px (the least egui's
-//! font atlas accepts), below these demo photos' 1280 px width, as a 45 MP photo (8256 px
-//! wide) exceeds the 8192 of many GPUs.
+//! Photos of real size. One larger than the GPU's texture limit opens, tiled, and looks as
+//! it does in one texture: the limit here is the one egui reports, lowered to 1024 px (the
+//! least egui's font atlas accepts), below these demo photos' 1280 px width, as a 45 MP
+//! photo (8256 px wide) exceeds the 8192 of many GPUs. And the photos beside the one on
+//! screen are decoded ahead.
 
 use std::time::Duration;
 
@@ -55,4 +56,30 @@ fn a_photo_beyond_the_texture_limit_is_shown_in_tiles_like_one_texture() {
     let changed = differing(&whole, &tiled);
     println!("{changed} pixels differ between one texture and the tiles");
     assert!(changed < 300, "{changed} pixels differ");
+}
+
+/// Showing a photo decodes the photos before and after it in the strip on a worker, so
+/// stepping to them does not wait for a decode.
+#[test]
+fn the_neighbours_of_the_photo_on_screen_are_decoded_ahead() {
+    let dir = support::temp_dir("photo-prefetch");
+    let mut harness = support::harness(support::options(Some(dir.join("demo"))));
+    support::open_demo(&mut harness);
+    let ctx = harness.ctx.clone();
+    harness
+        .state_mut()
+        .workspace_mut()
+        .unwrap()
+        .select_image(&ctx, 2);
+    run_until(
+        &mut harness,
+        "the neighbours decoded",
+        Duration::from_secs(30),
+        |app| {
+            app.workspace()
+                .is_some_and(|w| w.is_photo_decoded(1) && w.is_photo_decoded(3))
+        },
+    );
+    let ws = harness.state().workspace().unwrap();
+    assert!(ws.is_photo_decoded(2), "the photo on screen");
 }

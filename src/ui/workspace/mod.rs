@@ -243,6 +243,11 @@ impl Workspace {
         self.photo.view.screen_pos(pixel)
     }
 
+    /// Whether photo `index` is decoded in memory (shown or decoded ahead).
+    pub fn is_photo_decoded(&self, index: usize) -> bool {
+        self.photo.is_decoded(&self.scene, index)
+    }
+
     /// How many textures the photo on screen takes (more than one when it exceeds the
     /// GPU's texture limit).
     pub fn photo_tiles(&self) -> usize {

@@ -1,8 +1,10 @@
 //! The photo side of the workspace: the strip's thumbnails, the photo on screen (decoded
-//! through a bounded cache), its pixel ↔ point map (built on a worker) and the overlay of
-//! masks and projected points drawn over it.
+//! through a bounded cache, its neighbours in the strip decoded ahead on a worker so that
+//! stepping through the photos does not wait), its pixel ↔ point map (built on a worker)
+//! and the overlay of masks and projected points drawn over it.
 
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, TryRecvError};
 
 use image::RgbImage;
@@ -22,6 +24,8 @@ pub struct PhotoPane {
     thumbnails: Vec<Thumbnail>,
     /// Decoded photos, within a memory budget.
     photos: Arc<PhotoCache>,
+    /// A worker is decoding the neighbours of the photo on screen.
+    prefetching: Arc<AtomicBool>,
     /// The photo on screen.
     pub current: usize,
     /// The zoomable photo view.
@@ -56,6 +60,7 @@ impl PhotoPane {
                 })
                 .collect(),
             photos: Arc::new(PhotoCache::new(PHOTO_CACHE_BYTES)),
+            prefetching: Arc::new(AtomicBool::new(false)),
             current: 0,
             view: ImageView::default(),
             pixel_map: None,
@@ -78,6 +83,40 @@ impl PhotoPane {
             .map_err(|e| format!("{}: {e}", image.path.display()))
     }
 
+    /// Whether photo `index` of `scene` is decoded in the cache.
+    pub fn is_decoded(&self, scene: &Scene, index: usize) -> bool {
+        scene
+            .images
+            .get(index)
+            .is_some_and(|i| self.photos.contains(&i.path, i.grid))
+    }
+
+    /// Decodes the photos after and before `index` on a worker, unless one is at it.
+    fn prefetch_neighbours(&self, scene: &Arc<Scene>, index: usize) {
+        if self.prefetching.swap(true, Ordering::AcqRel) {
+            return;
+        }
+        let (scene, photos, busy) = (
+            Arc::clone(scene),
+            Arc::clone(&self.photos),
+            Arc::clone(&self.prefetching),
+        );
+        let spawned = std::thread::Builder::new()
+            .name("photo prefetch".into())
+            .spawn(move || {
+                for k in [index + 1, index.wrapping_sub(1)] {
+                    if let Some(image) = scene.images.get(k) {
+                        // A photo that cannot be read says so when it is opened.
+                        let _ = photos.get(&image.path, image.grid);
+                    }
+                }
+                busy.store(false, Ordering::Release);
+            });
+        if spawned.is_err() {
+            self.prefetching.store(false, Ordering::Release);
+        }
+    }
+
     /// Shows photo `index`: its pixels go on screen and its pixel map starts building
     /// (`wake` is called when it is ready). The pixels, for the segmenter to prepare.
     pub fn show_photo(
@@ -88,6 +127,7 @@ impl PhotoPane {
     ) -> Result<Arc<RgbImage>, String> {
         self.current = index;
         let pixels = self.pixels(scene, index);
+        self.prefetch_neighbours(scene, index);
         if let (Ok(pixels), Some(image)) = (&pixels, scene.images.get(index)) {
             self.view.set_photo(ctx, &image.name, pixels);
         }
