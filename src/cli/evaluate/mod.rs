@@ -74,7 +74,8 @@ impl Input {
 const KINDS: &str = "two annotated clouds (.ply, .las, .laz), two masks folders or two damage \
                      tables (.csv with the SPEC §8 columns)";
 
-/// What `path` holds, from its kind and (for a CSV) its header.
+/// What `path` holds, from its kind and (for a CSV) its header: the place other tables
+/// (seed 001's glass CSV) join, told apart by their headers.
 fn classify(path: &Path) -> anyhow::Result<Input> {
     if path.is_dir() {
         return Ok(Input::Masks);

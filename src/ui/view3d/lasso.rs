@@ -2,11 +2,12 @@
 //!
 //! The polygon is rasterized once into a viewport-sized mask (the same scanline fill the
 //! photo lasso uses), then every point is projected with the view's `clip_from_world` and
-//! looked up — one matrix multiply per point, so a 250 k-point cloud takes a few
-//! milliseconds. The selection goes through the cloud: hidden points behind the visible
+//! looked up — one matrix multiply per point, over all cores (rayon), so a 250 k-point
+//! cloud takes a few milliseconds. The selection goes through the cloud: hidden points behind the visible
 //! surface are selected too (CloudCompare's segmentation tool behaves the same way).
 
 use glam::{Mat4, Vec4};
+use rayon::prelude::*;
 
 use crate::algo::segment::edit::fill_polygon;
 use crate::model::Mask;
@@ -27,7 +28,7 @@ pub fn points_in_lasso(
     let mut inside = Mask::new(w, h);
     fill_polygon(&mut inside, polygon_px, true);
     positions
-        .iter()
+        .par_iter()
         .enumerate()
         .filter_map(|(i, p)| {
             let clip = clip_from_world * Vec4::new(p[0], p[1], p[2], 1.0);
