@@ -25,23 +25,14 @@ fn a_photo_beyond_the_texture_limit_is_shown_in_tiles_like_one_texture() {
     options.demo.height = 960;
     let mut harness = support::harness(options);
     support::open_demo(&mut harness);
-    let ctx = harness.ctx.clone();
-    harness
-        .state_mut()
-        .workspace_mut()
-        .unwrap()
-        .select_image(&ctx, 1);
+    support::select_photo(&mut harness, 1);
     harness.run_steps(4);
     assert_eq!(harness.state().workspace().unwrap().photo_tiles(), 1);
     let whole = harness.render().unwrap();
 
     harness.input_mut().max_texture_side = Some(1024);
     harness.run_steps(2);
-    harness
-        .state_mut()
-        .workspace_mut()
-        .unwrap()
-        .select_image(&ctx, 1);
+    support::select_photo(&mut harness, 1);
     run_until(
         &mut harness,
         "the tiled photo",
@@ -65,12 +56,7 @@ fn the_neighbours_of_the_photo_on_screen_are_decoded_ahead() {
     let dir = support::temp_dir("photo-prefetch");
     let mut harness = support::harness(support::options(Some(dir.join("demo"))));
     support::open_demo(&mut harness);
-    let ctx = harness.ctx.clone();
-    harness
-        .state_mut()
-        .workspace_mut()
-        .unwrap()
-        .select_image(&ctx, 2);
+    support::select_photo(&mut harness, 2);
     run_until(
         &mut harness,
         "the neighbours decoded",

@@ -101,3 +101,13 @@ pub fn snapshot(harness: &mut Harness<'static, AshlarApp>, name: &str) {
         .max_failed_pixels(8);
     harness.snapshot_options(name, &options);
 }
+
+/// Shows photo `index` in the open workspace (as a strip click does).
+pub fn select_photo(harness: &mut Harness<'static, AshlarApp>, index: usize) {
+    let ctx = harness.ctx.clone();
+    harness
+        .state_mut()
+        .workspace_mut()
+        .expect("a scene is open")
+        .select_image(&ctx, index);
+}

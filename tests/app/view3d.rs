@@ -258,12 +258,7 @@ fn hovering_a_photo_pixel_finds_the_point_seen_there() {
 #[test]
 fn c_looks_through_the_current_photo() {
     let (mut harness, rect) = opened_demo("view3d-look", 1.0);
-    let ctx = harness.ctx.clone();
-    harness
-        .state_mut()
-        .workspace_mut()
-        .unwrap()
-        .select_image(&ctx, 2);
+    support::select_photo(&mut harness, 2);
     harness.run_steps(2);
     harness.key_press(egui::Key::C);
     harness.run_steps(3);

@@ -11,9 +11,9 @@
 
 use serde::Serialize;
 
-use super::ratio;
 use crate::algo::damage::grades::Grade;
 use crate::algo::damage::{DamageRow, ObjectStatus};
+use crate::algo::metrics::ratio;
 
 /// The grade rows and columns of the confusion matrix, then the "no object" one.
 pub const GRADE_LABELS: [&str; 6] = [

@@ -4,8 +4,8 @@
 
 use serde::Serialize;
 
-use super::{ClassFigures, OBJECT_IOU, ratio};
-use crate::algo::metrics::{Confusion, ObjectScores};
+use super::{ClassFigures, OBJECT_IOU};
+use crate::algo::metrics::{Confusion, ObjectScores, ratio};
 use crate::model::LabelSet;
 
 /// Instances of two masks folders.

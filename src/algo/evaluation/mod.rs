@@ -146,8 +146,3 @@ pub struct ObjectScore {
     /// The predicted instance of that IoU (0: none overlaps).
     pub predicted: u32,
 }
-
-/// `a / b`, 0 when `b` is 0 (every ratio of the evaluation).
-fn ratio(a: usize, b: usize) -> f64 {
-    if b == 0 { 0.0 } else { a as f64 / b as f64 }
-}

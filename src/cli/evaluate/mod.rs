@@ -86,10 +86,16 @@ fn classify(path: &Path) -> anyhow::Result<Input> {
     match extension(path).as_str() {
         "ply" | "las" | "laz" => Ok(Input::Cloud),
         "csv" => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("{}: could not read", path.display()))?;
-            let header = text.lines().next().unwrap_or("");
-            if is_damage_header(header) {
+            let mut header = String::new();
+            std::io::BufRead::read_line(
+                &mut std::io::BufReader::new(
+                    std::fs::File::open(path)
+                        .with_context(|| format!("{}: could not read", path.display()))?,
+                ),
+                &mut header,
+            )
+            .with_context(|| format!("{}: could not read", path.display()))?;
+            if is_damage_header(header.trim_end()) {
                 Ok(Input::DamageTable)
             } else {
                 // The reader names the column that differs.
