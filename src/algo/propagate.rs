@@ -23,11 +23,11 @@ use super::normals::{
 use super::outliers::{OutlierParams, remove_statistical_outliers};
 use super::projection::{
     BackgroundInput, ClassMask, CullBounds, MappingParams, MappingPoints, MappingResult, Spacing,
-    map_points,
+    indexed::map_points_through_index, map_points,
 };
 use super::spatial_index::{IndexParams, SpatialIndex};
 use super::summary::{PropagationSummary, count_classes, summarize};
-use crate::model::{Camera, LabelImage, LabelSet, PointCloud, Scene};
+use crate::model::{Camera, LabelImage, LabelSet, PixelIndex, PointCloud, Scene};
 use crate::util::bitset::BitSet;
 use crate::util::freed_memory;
 use crate::util::packed_normal::{NormalColumn, PackedNormal};
@@ -46,6 +46,9 @@ pub struct MaskedImage<'a> {
     /// Whether its unlabeled pixels mean "not annotated" rather than "none of the
     /// classes" (only its labelled pixels then vote).
     pub partial: bool,
+    /// The image's pixel ↔ point index, when it was synthesized from a scan: its masks
+    /// then label exactly the points behind their pixels, with no depth test.
+    pub pixel_index: Option<&'a PixelIndex>,
 }
 
 impl<'a> MaskedImage<'a> {
@@ -65,6 +68,7 @@ impl<'a> MaskedImage<'a> {
                     instances,
                     confidence: 1.0,
                     partial: false,
+                    pixel_index: None,
                 })
             })
             .collect()
@@ -610,8 +614,17 @@ fn map_images(
     };
     let mapping_params = params.mapping(&spacing);
     let weights = params.fusion_params().weights;
+    // Indexed images name points by cloud index: their rows in the index's order.
+    let row_of: Option<Vec<u32>> = images.iter().any(|i| i.pixel_index.is_some()).then(|| {
+        let mut rows = vec![0u32; index.len()];
+        for (row, &point) in index.original().iter().enumerate() {
+            rows[point as usize] = row as u32;
+        }
+        rows
+    });
     let map = |image: usize,
                camera: &Camera,
+               pixel_index: Option<&PixelIndex>,
                mask: &LabelImage,
                against: Option<BackgroundInput<'_>>|
      -> Result<MappingResult, PropagateError> {
@@ -620,11 +633,21 @@ fn map_images(
             height: mask.height,
             pixels: &mask.values,
         };
-        map_points(&points, camera, &mask, &mapping_params, against).map_err(|e| {
-            PropagateError::Mapping {
-                image,
-                reason: e.to_string(),
-            }
+        match pixel_index {
+            Some(pixels) => map_points_through_index(
+                &points,
+                row_of.as_deref(),
+                camera,
+                &mask,
+                pixels,
+                &mapping_params,
+                against,
+            ),
+            None => map_points(&points, camera, &mask, &mapping_params, against),
+        }
+        .map_err(|e| PropagateError::Mapping {
+            image,
+            reason: e.to_string(),
         })
     };
     let mut class_maps = Vec::with_capacity(images.len());
@@ -638,7 +661,7 @@ fn map_images(
                 confidence: image.confidence,
             });
             class_maps.push((
-                map(i, image.camera, image.classes, against)?,
+                map(i, image.camera, image.pixel_index, image.classes, against)?,
                 image.confidence,
             ));
             if let Some(instances) = image.instances {
@@ -647,7 +670,10 @@ fn map_images(
                     weights,
                     confidence: image.confidence,
                 });
-                instance_maps.push((map(i, image.camera, instances, against)?, image.confidence));
+                instance_maps.push((
+                    map(i, image.camera, image.pixel_index, instances, against)?,
+                    image.confidence,
+                ));
             }
             Ok(())
         })?;
@@ -711,6 +737,7 @@ mod tests {
             instances: None,
             confidence: 1.0,
             partial: true,
+            pixel_index: None,
         };
         let labels = LabelSet::heritage_default();
         let run = |cloud: &mut PointCloud, image| {
@@ -795,6 +822,7 @@ mod tests {
             instances: None,
             confidence: 1.0,
             partial: false,
+            pixel_index: None,
         };
         let params = PropagateParams {
             skip_growing: true,

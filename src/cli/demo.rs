@@ -33,6 +33,11 @@ pub struct DemoArgs {
     /// Only write the scene (do not open the app).
     #[arg(long)]
     pub headless: bool,
+    /// Write the scanner scene instead (SPEC §6): a room with windows, doors and boards
+    /// scanned from two stations as E57, with glass and object truth; `--points` is then
+    /// the total over the stations.
+    #[arg(long)]
+    pub scan: bool,
 }
 
 /// `--contrast` values.
@@ -59,6 +64,9 @@ pub fn parse_size(text: &str) -> Result<(u32, u32), String> {
 
 /// Runs `ashlar demo`.
 pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
+    if args.scan {
+        return run_scan(args);
+    }
     let params = DemoParams {
         out: args.out.clone(),
         points: args.points,
@@ -103,6 +111,17 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         .map(|(stage, secs)| format!("{} {secs:.1} s", stage.label()))
         .collect();
     println!("time by stage: {}", stages.join(", "));
+    let hint = format!(
+        "go on without a window: `ashlar propagate {dir} --masks {dir}/gt/masks --out \
+         labels.las`, `ashlar render {dir} --out view.png`",
+        dir = summary.out.display()
+    );
+    open_unless_headless(args, &summary.out, &hint)
+}
+
+/// Opens the written scene in the app, unless `--headless` or there is no display (then
+/// `hint` says what to run instead).
+fn open_unless_headless(args: &DemoArgs, out: &std::path::Path, hint: &str) -> anyhow::Result<()> {
     if args.headless {
         return Ok(());
     }
@@ -117,15 +136,41 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             "this build has no desktop app (feature `app`)"
         };
         println!(
-            "{why}, so the scene is only written; open it with `ashlar open {dir}` where \
-             there is one, or go on without a window: `ashlar propagate {dir} --masks \
-             {dir}/gt/masks --out labels.las`, `ashlar render {dir} --out view.png`",
-            dir = summary.out.display()
+            "{why}, so the scene is only written; open it with `ashlar open {}` where there \
+             is one, or {hint}",
+            out.display()
         );
         return Ok(());
     }
     println!("opening it in the app (pass --headless to only write it)");
-    super::open::launch(Some(&summary.out))
+    super::open::launch(Some(out))
+}
+
+/// `ashlar demo --scan`.
+fn run_scan(args: &DemoArgs) -> anyhow::Result<()> {
+    let start = Instant::now();
+    let summary = crate::demo::scan::generate_scan(&crate::demo::scan::ScanDemoParams {
+        out: args.out.clone(),
+        points: args.points,
+        seed: args.seed,
+    })
+    .with_context(|| format!("generating the scan demo in {}", args.out.display()))?;
+    println!(
+        "wrote the scan demo to {} in {:.1} s: {} stations (E57), {} points, {} windows, {} \
+         doors, boards and signs",
+        summary.out.display(),
+        start.elapsed().as_secs_f64(),
+        summary.stations,
+        summary.points,
+        summary.windows,
+        summary.objects,
+    );
+    let hint = format!(
+        "go on without a window: `ashlar panoramas {dir} --out {dir}-panoramas`, then \
+         `ashlar glass {dir}-panoramas --masks {dir}/gt/masks --out glass.csv`",
+        dir = summary.out.display()
+    );
+    open_unless_headless(args, &summary.out, &hint)
 }
 
 #[cfg(test)]

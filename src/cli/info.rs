@@ -51,6 +51,21 @@ pub struct SceneInfo {
     pub bounds: Option<[[f64; 3]; 2]>,
     /// Ground sampling distance range in millimetres per pixel.
     pub gsd_mm: Option<[f64; 2]>,
+    /// Laser-scanner set-ups (E57 scans).
+    pub stations: Vec<StationInfo>,
+}
+
+/// One scanner set-up.
+#[derive(Debug, Serialize, PartialEq)]
+pub struct StationInfo {
+    /// The scan's name.
+    pub name: String,
+    /// Optic centre, world.
+    pub centre: [f64; 3],
+    /// Points of the scan.
+    pub points: usize,
+    /// `[rows, columns]` of a structured scan's grid.
+    pub grid: Option<[u32; 2]>,
 }
 
 impl SceneInfo {
@@ -106,6 +121,16 @@ impl SceneInfo {
             vertices: mesh.map_or(0, |m| m.positions.len()),
             bounds,
             gsd_mm: scene.gsd_range().map(|(lo, hi)| [lo * 1e3, hi * 1e3]),
+            stations: scene
+                .stations
+                .iter()
+                .map(|s| StationInfo {
+                    name: s.name.clone(),
+                    centre: s.scanner_from_world.center_in_world().into(),
+                    points: s.points.len(),
+                    grid: s.grid.map(|g| [g.rows, g.columns]),
+                })
+                .collect(),
         }
     }
 
@@ -153,6 +178,16 @@ impl SceneInfo {
         }
         if let Some([lo, hi]) = self.gsd_mm {
             out += &format!("GSD        {lo:.2} – {hi:.2} mm/px\n");
+        }
+        for s in &self.stations {
+            let [x, y, z] = s.centre;
+            let grid = s
+                .grid
+                .map_or_else(String::new, |[r, c]| format!(", {r}×{c} grid"));
+            out += &format!(
+                "station    {} at ({x:.3}, {y:.3}, {z:.3}): {} points{grid}\n",
+                s.name, s.points
+            );
         }
         out
     }

@@ -6,8 +6,10 @@ pub mod damage;
 pub mod demo;
 pub mod evaluate;
 pub mod export;
+pub mod glass;
 pub mod info;
 pub mod open;
+pub mod panoramas;
 pub mod propagate;
 pub mod render;
 pub mod scene_args;
@@ -47,6 +49,11 @@ pub enum Command {
     Export(export::ExportArgs),
     /// Compare a prediction with ground truth.
     Evaluate(evaluate::EvaluateArgs),
+    /// Glass panes from window masks, and objects without what their glass lets through.
+    Glass(glass::GlassArgs),
+    /// Synthesize panoramas and virtual views from scanner scans, with their pixel ↔ point
+    /// index.
+    Panoramas(panoramas::PanoramasArgs),
     /// Measure the hot paths on the benchmark scene.
     Bench(bench::BenchArgs),
 }
@@ -64,6 +71,8 @@ impl Command {
             Self::Render(_) => "render",
             Self::Export(_) => "export",
             Self::Evaluate(_) => "evaluate",
+            Self::Panoramas(_) => "panoramas",
+            Self::Glass(_) => "glass",
             Self::Bench(_) => "bench",
         }
     }
@@ -82,6 +91,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Render(args)) => render::run(&args),
         Some(Command::Export(args)) => export::run(&args),
         Some(Command::Evaluate(args)) => evaluate::run(&args),
+        Some(Command::Panoramas(args)) => panoramas::run(&args),
+        Some(Command::Glass(args)) => glass::run(&args),
         None => open::launch(None),
     }
 }

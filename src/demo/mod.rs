@@ -40,6 +40,7 @@ pub mod refine;
 pub mod render;
 pub mod robustness;
 pub mod sampling;
+pub mod scan;
 pub mod shadow;
 pub mod site;
 pub mod surface;

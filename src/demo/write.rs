@@ -41,8 +41,14 @@ pub struct SceneWriter {
 }
 
 impl SceneWriter {
-    /// Prepares `DIR.tmp-<pid>` beside `target` (after checking `target` may be replaced).
+    /// Prepares `DIR.tmp-<pid>` beside `target` (after checking `target` may be replaced)
+    /// with the photo scene's folders.
     pub fn create(target: &Path) -> Result<Self, DemoError> {
+        Self::create_with(target, &["images", "sparse/0", "gt/masks/instances"])
+    }
+
+    /// [`Self::create`] with the given sub-folders.
+    pub fn create_with(target: &Path, folders: &[&str]) -> Result<Self, DemoError> {
         if target.exists() && !replaceable(target) {
             return Err(DemoError::NotAScene(target.to_owned()));
         }
@@ -54,7 +60,7 @@ impl SceneWriter {
         if temp.exists() {
             std::fs::remove_dir_all(&temp).map_err(|e| io_error(&temp, &e))?;
         }
-        for sub in ["images", "sparse/0", "gt/masks/instances"] {
+        for sub in folders {
             let dir = temp.join(sub);
             std::fs::create_dir_all(&dir).map_err(|e| io_error(&dir, &e))?;
         }

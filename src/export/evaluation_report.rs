@@ -10,7 +10,8 @@ use std::path::Path;
 
 use super::html::{escape, hex, page_start};
 use crate::algo::damage::grades::{Grade, UNGRADED_COLOR};
-use crate::algo::evaluation::damage::DamageEvaluation;
+use crate::algo::evaluation::damage::{DamageEvaluation, ErrorStats};
+use crate::algo::evaluation::glass::GlassEvaluation;
 use crate::algo::evaluation::{ClassFigures, Evaluation, class_name};
 use crate::io::{FormatError, write_atomically};
 use crate::model::LabelSet;
@@ -87,6 +88,7 @@ pub fn evaluation_report_html(title: &str, evaluation: &Evaluation, labels: &Lab
             class_sections(&mut h, &e.figures, labels, "pixels");
         }
         Evaluation::Damage(e) => damage_sections(&mut h, e),
+        Evaluation::Glass(e) => glass_sections(&mut h, e),
     }
     h.push_str("</body>\n</html>\n");
     h
@@ -281,6 +283,87 @@ fn damage_sections(h: &mut String, e: &DamageEvaluation) {
             ids.join(", ")
         );
     }
+}
+
+/// Seed 001's three errors, then each pane's area, true against predicted.
+fn glass_sections(h: &mut String, e: &GlassEvaluation) {
+    let stat = |s: &Option<ErrorStats>, digits: usize, unit: &str| {
+        s.as_ref().map_or_else(
+            || "—".to_owned(),
+            |s| {
+                format!(
+                    "mean {:.digits$}{unit}, max {:.digits$}{unit}",
+                    s.mean, s.max
+                )
+            },
+        )
+    };
+    let rows = [
+        (
+            "panes (true / predicted / found)",
+            format!("{} / {} / {}", e.true_panes, e.predicted_panes, e.found),
+        ),
+        ("match distance", format!("{:.3}", e.match_distance)),
+        ("localization error", stat(&e.localization_m, 3, "")),
+        ("angle error", stat(&e.angle_deg, 2, "°")),
+        ("area error", stat(&e.area_error_m2, 3, " m²")),
+        (
+            "area error (share of the true area)",
+            stat(&e.area_error_pct, 1, " %"),
+        ),
+    ];
+    h.push_str("<h2>Summary</h2>\n<table id=\"summary\">\n");
+    for (name, value) in rows {
+        let _ = writeln!(
+            h,
+            "<tr><td class=\"l\">{}</td><td>{}</td></tr>",
+            escape(name),
+            escape(&value)
+        );
+    }
+    h.push_str("</table>\n<h2>Pane areas</h2>\n<p>Upper bar: truth; lower bar: prediction (m², scaled to the largest).</p>\n");
+    let largest = e
+        .panes
+        .iter()
+        .flat_map(|p| [p.true_area_m2, p.predicted_area_m2.unwrap_or(0.0)])
+        .fold(f64::MIN_POSITIVE, f64::max);
+    let bar_rows: Vec<BarRow> = e
+        .panes
+        .iter()
+        .map(|p| BarRow {
+            label: format!("pane {}", p.truth_id),
+            bars: vec![
+                ("truth", p.true_area_m2 / largest, [70, 150, 200]),
+                (
+                    "predicted",
+                    p.predicted_area_m2.unwrap_or(0.0) / largest,
+                    [150, 200, 230],
+                ),
+            ],
+        })
+        .collect();
+    h.push_str(&bars_svg("area-bars", &bar_rows, |v| {
+        format!("{:.3} m²", v * largest)
+    }));
+    h.push_str(
+        "<h2>Panes</h2>\n<table id=\"pairs\">\n<tr><th>true id</th><th>predicted id</th>\
+         <th>localization</th><th>angle °</th><th>true area m²</th><th>predicted area m²</th></tr>\n",
+    );
+    let opt =
+        |v: Option<f64>, digits: usize| v.map_or_else(String::new, |v| format!("{v:.digits$}"));
+    for p in &e.panes {
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3}</td><td>{}</td></tr>",
+            p.truth_id,
+            p.predicted_id.map_or_else(String::new, |i| i.to_string()),
+            opt(p.localization_m, 3),
+            opt(p.angle_deg, 2),
+            p.true_area_m2,
+            opt(p.predicted_area_m2, 3),
+        );
+    }
+    h.push_str("</table>\n");
 }
 
 /// One labelled group of bars: `(name, value in [0, 1], colour)`.

@@ -4,13 +4,18 @@
 //! coordinates converted, colours normalized by the scan's colour limits, and intensity as
 //! grey where a scan has no colour (the `e57` crate's simple reader does each of these).
 //!
+//! Each scan also becomes a [`ScanStation`]: its pose, its range of the cloud and its
+//! row/column grid size, which is what panoramas are synthesized from.
+//!
 //! Points whose Cartesian and spherical coordinates are both invalid, or give only a
 //! direction (a return without range), are left out and counted in the scene's notes.
 
 use std::path::{Path, PathBuf};
 
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+
 use super::FormatError;
-use crate::model::PointCloud;
+use crate::model::{PointCloud, Pose, ScanGrid, ScanStation};
 
 /// The grey of a point in a cloud where some scans have colour and this one has neither
 /// colour nor intensity.
@@ -23,6 +28,8 @@ pub struct E57Cloud {
     pub cloud: PointCloud,
     /// Points left out (no valid position).
     pub skipped: u64,
+    /// One per scan, in cloud order.
+    pub stations: Vec<ScanStation>,
 }
 
 /// The `.e57` files of a folder, sorted by name.
@@ -52,11 +59,14 @@ pub fn read_e57(path: &Path) -> Result<E57Cloud, FormatError> {
     }
     let (mut world, mut colours): (Vec<[f64; 3]>, Vec<Option<[u8; 3]>>) = (Vec::new(), Vec::new());
     let mut skipped = 0u64;
+    let mut stations = Vec::new();
     for file in &files {
         let bad =
             |e: ::e57::Error| FormatError::file(file, format!("not a readable E57 file: {e}"));
         let mut reader = ::e57::E57Reader::from_file(file).map_err(bad)?;
-        for scan in &reader.pointclouds() {
+        let scans = reader.pointclouds();
+        for (index, scan) in scans.iter().enumerate() {
+            let first = world.len();
             let points = reader.pointcloud_simple(scan).map_err(bad)?;
             for point in points {
                 let point = point.map_err(bad)?;
@@ -72,6 +82,13 @@ pub fn read_e57(path: &Path) -> Result<E57Cloud, FormatError> {
                         .map(|c| [channel(c.red), channel(c.green), channel(c.blue)]),
                 );
             }
+            let name = station_name(file, scan, index, scans.len());
+            stations.push(ScanStation {
+                name: unique_name(&stations, name),
+                scanner_from_world: scanner_from_world(scan.transform.as_ref()),
+                points: first..world.len(),
+                grid: grid(scan),
+            });
         }
     }
     if world.is_empty() {
@@ -89,5 +106,76 @@ pub fn read_e57(path: &Path) -> Result<E57Cloud, FormatError> {
                 .collect(),
         );
     }
-    Ok(E57Cloud { cloud, skipped })
+    Ok(E57Cloud {
+        cloud,
+        skipped,
+        stations,
+    })
+}
+
+/// The scan's own name, else the file stem (with the scan's number when the file holds
+/// several).
+fn station_name(file: &Path, scan: &::e57::PointCloud, index: usize, scans: usize) -> String {
+    if let Some(name) = scan
+        .name
+        .as_deref()
+        .map(str::trim)
+        .filter(|n| !n.is_empty())
+    {
+        return name.to_owned();
+    }
+    let stem = file
+        .file_stem()
+        .map_or_else(|| "scan".into(), |s| s.to_string_lossy().into_owned());
+    if scans > 1 {
+        format!("{stem}_{}", index + 1)
+    } else {
+        stem
+    }
+}
+
+/// `name`, or `name_2`, `name_3`… when an earlier station has it.
+fn unique_name(stations: &[ScanStation], name: String) -> String {
+    let taken = |n: &str| stations.iter().any(|s| s.name == n);
+    if !taken(&name) {
+        return name;
+    }
+    (2..)
+        .map(|k| format!("{name}_{k}"))
+        .find(|n| !taken(n))
+        .expect("an unused suffix exists")
+}
+
+/// E57 poses map scanner coordinates to world ones (`x_world = R · x_scan + t`); a scan
+/// without a pose is in world coordinates.
+fn scanner_from_world(transform: Option<&::e57::Transform>) -> Pose {
+    let Some(t) = transform else {
+        return Pose::identity();
+    };
+    let q = &t.rotation;
+    let world_from_scanner = UnitQuaternion::from_quaternion(Quaternion::new(q.w, q.x, q.y, q.z))
+        .to_rotation_matrix()
+        .into_inner();
+    let rotation = world_from_scanner.transpose();
+    let translation = Vector3::new(t.translation.x, t.translation.y, t.translation.z);
+    Pose {
+        translation: -(rotation * translation),
+        rotation,
+    }
+}
+
+/// The row/column grid size from the scan's index bounds.
+fn grid(scan: &::e57::PointCloud) -> Option<ScanGrid> {
+    if !scan.has_row_column() {
+        return None;
+    }
+    let bounds = scan.index_bounds.as_ref()?;
+    let span = |lo: Option<i64>, hi: Option<i64>| {
+        let (lo, hi) = (lo?, hi?);
+        u32::try_from(hi.checked_sub(lo)?.checked_add(1)?).ok()
+    };
+    Some(ScanGrid {
+        rows: span(bounds.row_min, bounds.row_max)?,
+        columns: span(bounds.column_min, bounds.column_max)?,
+    })
 }

@@ -67,6 +67,8 @@ pub struct SceneParts {
     pub mesh: Option<PathBuf>,
     /// Class list (`classes.json`, a [`LabelSet`]).
     pub labels: Option<PathBuf>,
+    /// Folder of pixel ↔ point indices (`KEY.pxi`) of images synthesized from scans.
+    pub pixel_index: Option<PathBuf>,
 }
 
 /// The `scene.json` manifest.
@@ -82,6 +84,8 @@ struct Manifest {
     cloud: Option<PathBuf>,
     mesh: Option<PathBuf>,
     labels: Option<PathBuf>,
+    #[serde(default)]
+    pixel_index: Option<PathBuf>,
 }
 
 /// Loads the scene at `path` (folder or scene.json) with overrides applied.
@@ -241,6 +245,7 @@ fn read_manifest(path: &Path) -> Result<SceneParts, FormatError> {
         cloud: resolve(manifest.cloud),
         mesh: resolve(manifest.mesh),
         labels: resolve(manifest.labels),
+        pixel_index: resolve(manifest.pixel_index),
     })
 }
 
@@ -281,6 +286,7 @@ fn detect_metashape(dir: &Path) -> Result<Option<SceneParts>, FormatError> {
         cloud,
         mesh,
         labels: None,
+        pixel_index: None,
     }))
 }
 
@@ -319,6 +325,7 @@ fn detect_realitycapture(dir: &Path) -> Result<Option<SceneParts>, FormatError> 
         cloud,
         mesh,
         labels: None,
+        pixel_index: None,
     }))
 }
 
@@ -343,6 +350,7 @@ fn detect_bundler(dir: &Path) -> Result<Option<SceneParts>, FormatError> {
         cloud,
         mesh,
         labels: None,
+        pixel_index: None,
     }))
 }
 
@@ -384,6 +392,7 @@ fn read_parts(source: &Path, parts: &SceneParts) -> Result<Scene, FormatError> {
         source: source.to_owned(),
         layout: parts.layout.clone(),
         labels,
+        pixel_index: parts.pixel_index.clone(),
         ..Scene::default()
     };
     if let Some(cameras) = &parts.cameras {
@@ -418,6 +427,7 @@ fn read_parts(source: &Path, parts: &SceneParts) -> Result<Scene, FormatError> {
                     read.skipped
                 ));
             }
+            scene.stations = read.stations;
             read.cloud
         } else {
             read_point_cloud(cloud, &scene.labels)?

@@ -93,7 +93,57 @@ pub mod class_id {
     pub const GLASS: u16 = 8;
 }
 
+/// Class ids of the building palette (seed 001's safety-related assets), used by the scan
+/// demo and its tests.
+pub mod building_class_id {
+    /// Walls (and window reveals).
+    pub const WALL: u16 = 1;
+    /// Floors and the ground outside.
+    pub const FLOOR: u16 = 2;
+    /// Ceilings.
+    pub const CEILING: u16 = 3;
+    /// Window frames.
+    pub const WINDOW_FRAME: u16 = 4;
+    /// Doors (object class; a door's glass panel is part of it).
+    pub const DOOR: u16 = 5;
+    /// Boards: notice boards, whiteboards (object class).
+    pub const BOARD: u16 = 6;
+    /// Signs (object class).
+    pub const SIGN: u16 = 7;
+    /// Window glass (object class: one instance per pane), the heritage palette's id.
+    pub const GLASS: u16 = super::class_id::GLASS;
+    /// Whatever lies outside the building (seen through the windows).
+    pub const EXTERIOR: u16 = 9;
+}
+
 impl LabelSet {
+    /// The building palette of scanner scenes (seed 001): structure, windows, doors,
+    /// boards and signs.
+    pub fn building_default() -> Self {
+        let class = |id, name: &str, color, asprs_code, is_object| LabelClass {
+            id,
+            name: name.to_owned(),
+            color,
+            asprs_code,
+            is_object,
+        };
+        use building_class_id::*;
+        Self {
+            classes: vec![
+                class(0, "unlabeled", [128, 128, 128], 1, false),
+                class(WALL, "wall", [200, 200, 190], 6, false),
+                class(FLOOR, "floor", [140, 110, 80], 64, false),
+                class(CEILING, "ceiling", [235, 235, 245], 65, false),
+                class(WINDOW_FRAME, "window frame", [90, 90, 200], 66, true),
+                class(DOOR, "door", [180, 100, 40], 67, true),
+                class(BOARD, "board", [40, 160, 70], 68, true),
+                class(SIGN, "sign", [220, 40, 40], 70, true),
+                class(GLASS, "glass", [120, 230, 240], 69, true),
+                class(EXTERIOR, "exterior", [150, 150, 150], 71, false),
+            ],
+        }
+    }
+
     /// The heritage palette: stone, the four anomaly classes of seed 002, cracks, merlons
     /// (seed 000) and glass (seed 001).
     pub fn heritage_default() -> Self {

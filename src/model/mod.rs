@@ -8,7 +8,9 @@ pub mod label_image;
 pub mod labels;
 pub mod mask;
 pub mod mesh;
+pub mod pixel_index;
 pub mod project;
+pub mod scan;
 pub mod scene;
 
 pub use camera::{
@@ -20,5 +22,7 @@ pub use label_image::LabelImage;
 pub use labels::{Instance, LabelClass, LabelSet, LabelSource};
 pub use mask::Mask;
 pub use mesh::Mesh;
+pub use pixel_index::{NO_POINT, PixelIndex};
 pub use project::{GrowthSettings, ImageAnnotation, InstanceImage, Project, SceneSource};
+pub use scan::{ScanGrid, ScanStation};
 pub use scene::{PixelGrid, Scene, SceneImage, is_image_key, without_extension};

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use super::{Camera, Instance, LabelSet, Mesh, PointCloud};
+use super::{Camera, Instance, LabelSet, Mesh, PointCloud, ScanStation};
 
 /// One photo of the scene with its calibrated camera.
 #[derive(Clone, Debug, PartialEq)]
@@ -83,6 +83,11 @@ pub struct Scene {
     pub labels: LabelSet,
     /// Known object instances.
     pub instances: Vec<Instance>,
+    /// Laser-scanner set-ups whose points make up the cloud (E57 scans), in cloud order.
+    pub stations: Vec<ScanStation>,
+    /// The folder of pixel ↔ point indices of images synthesized from scans
+    /// (`KEY.pxi`, `io::pixel_index`): masks on those images map through them.
+    pub pixel_index: Option<PathBuf>,
     /// What loading left out and why (cameras of unsupported models, unaligned ones), one
     /// line each, for the user.
     pub notes: Vec<String>,
@@ -104,6 +109,15 @@ impl Scene {
                 let mut named = self.images.iter().filter(|i| i.display_name() == name);
                 named.next().filter(|_| named.next().is_none())
             })
+    }
+
+    /// The pixel ↔ point index file of an image, when the scene has one for it.
+    pub fn pixel_index_path(&self, image: &SceneImage) -> Option<PathBuf> {
+        let path = self
+            .pixel_index
+            .as_ref()?
+            .join(format!("{}.pxi", image.key()));
+        path.is_file().then_some(path)
     }
 
     /// The index of the image with this key.

@@ -91,6 +91,48 @@ fn an_e57_file_is_a_scene_with_its_scans_in_world_coordinates() {
     assert!(run.status.success(), "{}", stderr(&run));
     let info: Value = serde_json::from_str(&stdout(&run)).unwrap();
     assert_eq!(info["points"], 1500, "{info}");
+    // Each scan is a station: its name, its points, its optic centre (the pose's
+    // translation) and, for the structured one, its 20 × 50 row/column grid.
+    let scene = ashlar::io::scene::load_scene(&file, &ashlar::io::scene::SceneOverrides::default())
+        .unwrap();
+    let names: Vec<&str> = scene.stations.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(names, ["station 1", "station 2"]);
+    assert_eq!(scene.stations[0].points, 0..1000);
+    assert_eq!(scene.stations[1].points, 1000..1500);
+    assert_eq!(
+        scene.stations[0].grid,
+        Some(ashlar::model::ScanGrid {
+            rows: 20,
+            columns: 50
+        })
+    );
+    assert_eq!(scene.stations[1].grid, None);
+    for (station, centre) in scene
+        .stations
+        .iter()
+        .zip([[10.0, 20.0, 1.5], [-5.0, 0.0, 0.0]])
+    {
+        let c = station.scanner_from_world.center_in_world();
+        assert!((c - nalgebra::Vector3::from(centre)).norm() < 1e-9, "{c:?}");
+    }
+    // A scanner-frame point is where the fixture put it: the first point of each scan.
+    let world = expected["world"].as_array().unwrap();
+    let cloud = scene.cloud.as_ref().unwrap();
+    for (station, k) in scene.stations.iter().zip([0usize, 1000]) {
+        let w: Vec<f64> = world[k]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        let p = cloud.world_position(k);
+        assert!((p - nalgebra::Vector3::new(w[0], w[1], w[2])).norm() < 1e-5);
+        let local = station.scanner_from_world.transform_point(&p);
+        assert!(
+            local.norm() < 3.0 * 3f64.sqrt() + 1e-6,
+            "inside the fixture's ±3 m box: {local:?}"
+        );
+    }
     // A folder holding the scan is a scene too.
     let folder = dir.path("scan");
     std::fs::create_dir_all(&folder).unwrap();

@@ -15,5 +15,6 @@ mod info;
 mod input_cases;
 mod laspy;
 mod mask_forms;
+mod scan;
 mod segment_demo;
 mod support;

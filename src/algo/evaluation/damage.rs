@@ -11,6 +11,7 @@
 
 use serde::Serialize;
 
+use super::matching::match_by_centroid;
 use crate::algo::damage::grades::Grade;
 use crate::algo::damage::{DamageRow, ObjectStatus};
 use crate::algo::metrics::ratio;
@@ -93,7 +94,7 @@ pub struct ErrorStats {
 }
 
 impl ErrorStats {
-    fn of(errors: &[f64]) -> Option<Self> {
+    pub(super) fn of(errors: &[f64]) -> Option<Self> {
         (!errors.is_empty()).then(|| Self {
             objects: errors.len(),
             mean: errors.iter().sum::<f64>() / errors.len() as f64,
@@ -143,33 +144,11 @@ fn grade_slot(grade: Option<Grade>) -> usize {
     })
 }
 
-fn distance(a: &DamageRow, b: &DamageRow) -> f64 {
-    (0..3)
-        .map(|k| (a.centroid[k] - b.centroid[k]).powi(2))
-        .sum::<f64>()
-        .sqrt()
-}
-
 /// Half the median nearest-neighbour distance between the true objects (infinite with
 /// fewer than two).
 pub fn default_match_distance(truth: &[DamageRow]) -> f64 {
-    let mut nearest: Vec<f64> = truth
-        .iter()
-        .enumerate()
-        .filter_map(|(i, a)| {
-            truth
-                .iter()
-                .enumerate()
-                .filter(|&(j, _)| j != i)
-                .map(|(_, b)| distance(a, b))
-                .min_by(f64::total_cmp)
-        })
-        .collect();
-    if nearest.is_empty() {
-        return f64::INFINITY;
-    }
-    nearest.sort_by(f64::total_cmp);
-    0.5 * nearest[nearest.len() / 2]
+    let centroids: Vec<[f64; 3]> = truth.iter().map(|r| r.centroid).collect();
+    super::matching::default_match_distance(&centroids)
 }
 
 /// Compares `prediction` with `truth` (see the module docs); `match_distance` defaults to
@@ -180,25 +159,12 @@ pub fn evaluate_damage(
     match_distance: Option<f64>,
 ) -> DamageEvaluation {
     let match_distance = match_distance.unwrap_or_else(|| default_match_distance(truth));
-    let mut candidates: Vec<(f64, usize, usize)> = truth
-        .iter()
-        .enumerate()
-        .flat_map(|(t, tr)| {
-            prediction
-                .iter()
-                .enumerate()
-                .map(move |(p, pr)| (distance(tr, pr), t, p))
-        })
-        .filter(|&(d, _, _)| d <= match_distance)
-        .collect();
-    candidates.sort_by(|a, b| a.0.total_cmp(&b.0).then((a.1, a.2).cmp(&(b.1, b.2))));
-    let mut match_of_truth: Vec<Option<(usize, f64)>> = vec![None; truth.len()];
+    let centroids = |rows: &[DamageRow]| rows.iter().map(|r| r.centroid).collect::<Vec<_>>();
+    let match_of_truth =
+        match_by_centroid(&centroids(truth), &centroids(prediction), match_distance);
     let mut used = vec![false; prediction.len()];
-    for (d, t, p) in candidates {
-        if match_of_truth[t].is_none() && !used[p] {
-            match_of_truth[t] = Some((p, d));
-            used[p] = true;
-        }
+    for (p, _) in match_of_truth.iter().flatten() {
+        used[*p] = true;
     }
 
     let mut confusion = [[0usize; 6]; 6];

@@ -1,12 +1,14 @@
 //! The seeds' metrics on two results of the same kind (SPEC §9), as the numbers
 //! `ashlar evaluate` prints, writes as JSON (`docs/evaluate-json.md`) and draws in its
 //! report: [`clouds`] (annotated clouds), [`masks`] (masks folders), [`damage`] (damage
-//! tables). Each comparison is a serializable struct; the counting itself is
+//! tables), [`glass`] (glass tables). Each comparison is a serializable struct; the counting itself is
 //! [`super::metrics`].
 
 pub mod clouds;
 pub mod damage;
+pub mod glass;
 pub mod masks;
+pub mod matching;
 
 use serde::Serialize;
 
@@ -24,6 +26,8 @@ pub enum Evaluation {
     Masks(masks::MaskEvaluation),
     /// Two damage tables.
     Damage(Box<damage::DamageEvaluation>),
+    /// Two glass tables.
+    Glass(glass::GlassEvaluation),
 }
 
 /// IoU at which a predicted object counts as finding a true one (seed 000 §4).

@@ -47,6 +47,7 @@
 mod cone;
 mod depth;
 mod front_bound;
+pub mod indexed;
 pub mod pixel_map;
 mod splat_plan;
 pub mod tilt;

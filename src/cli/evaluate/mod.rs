@@ -15,9 +15,11 @@ use serde::Serialize;
 use crate::algo::evaluation::Evaluation;
 use crate::algo::evaluation::clouds::evaluate_clouds;
 use crate::algo::evaluation::damage::evaluate_damage;
+use crate::algo::evaluation::glass::evaluate_glass;
 use crate::algo::evaluation::masks::{MaskComparison, MaskEvaluation};
 use crate::export::evaluation_report::write_evaluation_report;
 use crate::io::damage_table::{is_damage_header, read_damage_csv};
+use crate::io::glass_table::{is_glass_header, read_glass_csv};
 use crate::io::masks::{KeyedMasks, read_masks_by_key};
 use crate::io::scene::read_label_set;
 use crate::io::{FormatError, extension, read_point_cloud, write_atomically};
@@ -47,8 +49,8 @@ pub struct EvaluateArgs {
     /// the clouds' orders differ.
     #[arg(long, value_name = "D", default_value_t = 0.001)]
     pub tolerance: f64,
-    /// How far apart (scene units) two damage-table centroids may be and still be the
-    /// same object; default: half the median spacing of the true objects.
+    /// How far apart (scene units) two damage- or glass-table centroids may be and still
+    /// be the same object; default: half the median spacing of the true objects.
     #[arg(long, value_name = "D")]
     pub match_distance: Option<f64>,
 }
@@ -59,6 +61,7 @@ enum Input {
     Cloud,
     Masks,
     DamageTable,
+    GlassTable,
 }
 
 impl Input {
@@ -67,12 +70,14 @@ impl Input {
             Self::Cloud => "an annotated cloud",
             Self::Masks => "a masks folder",
             Self::DamageTable => "a damage table",
+            Self::GlassTable => "a glass table",
         }
     }
 }
 
-const KINDS: &str = "two annotated clouds (.ply, .las, .laz), two masks folders or two damage \
-                     tables (.csv with the SPEC §8 columns)";
+const KINDS: &str = "two annotated clouds (.ply, .las, .laz), two masks folders, two damage \
+                     tables (.csv with the SPEC §8 columns) or two glass tables (.csv with \
+                     the SPEC §6 columns)";
 
 /// What `path` holds, from its kind and (for a CSV) its header: the place other tables
 /// (seed 001's glass CSV) join, told apart by their headers.
@@ -97,6 +102,8 @@ fn classify(path: &Path) -> anyhow::Result<Input> {
             .with_context(|| format!("{}: could not read", path.display()))?;
             if is_damage_header(header.trim_end()) {
                 Ok(Input::DamageTable)
+            } else if is_glass_header(header.trim_end()) {
+                Ok(Input::GlassTable)
             } else {
                 // The reader names the column that differs.
                 read_damage_csv(path)?;
@@ -145,11 +152,7 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
         }
         Input::Masks => Evaluation::Masks(evaluate_masks(&args.prediction, &args.truth, &labels)?),
         Input::DamageTable => {
-            if let Some(d) = args.match_distance
-                && !(d > 0.0 && d.is_finite())
-            {
-                bail!("--match-distance must be a positive distance");
-            }
+            check_match_distance(args.match_distance)?;
             let prediction = read_damage_csv(&args.prediction)?;
             let truth = read_damage_csv(&args.truth)?;
             Evaluation::Damage(Box::new(evaluate_damage(
@@ -157,6 +160,12 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
                 &truth,
                 args.match_distance,
             )))
+        }
+        Input::GlassTable => {
+            check_match_distance(args.match_distance)?;
+            let prediction = read_glass_csv(&args.prediction)?;
+            let truth = read_glass_csv(&args.truth)?;
+            Evaluation::Glass(evaluate_glass(&prediction, &truth, args.match_distance))
         }
     };
     print!("{}", tables::table(&evaluation));
@@ -172,6 +181,16 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
         );
         write_evaluation_report(path, &title, &evaluation, &labels)?;
         println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+/// Refuses a `--match-distance` that is not a positive distance.
+fn check_match_distance(distance: Option<f64>) -> anyhow::Result<()> {
+    if let Some(d) = distance
+        && !(d > 0.0 && d.is_finite())
+    {
+        bail!("--match-distance must be a positive distance");
     }
     Ok(())
 }

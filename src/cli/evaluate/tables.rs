@@ -3,6 +3,7 @@
 
 use crate::algo::evaluation::clouds::CloudEvaluation;
 use crate::algo::evaluation::damage::{DamageEvaluation, ErrorStats};
+use crate::algo::evaluation::glass::GlassEvaluation;
 use crate::algo::evaluation::masks::MaskEvaluation;
 use crate::algo::evaluation::{ClassFigures, Evaluation};
 
@@ -12,6 +13,7 @@ pub fn table(evaluation: &Evaluation) -> String {
         Evaluation::Clouds(e) => cloud_table(e),
         Evaluation::Masks(e) => mask_table(e),
         Evaluation::Damage(e) => damage_table(e),
+        Evaluation::Glass(e) => glass_table(e),
     }
 }
 
@@ -144,5 +146,37 @@ fn damage_table(e: &DamageEvaluation) -> String {
             "",
         );
     }
+    out
+}
+
+/// One line per true pane, then seed 001's three errors.
+fn glass_table(e: &GlassEvaluation) -> String {
+    let mut out = format!(
+        "{} true panes, {} predicted, {} found within {:.3}\n\n",
+        e.true_panes, e.predicted_panes, e.found, e.match_distance
+    );
+    out += &format!(
+        "{:>5}  {:>9}  {:>14}  {:>9}  {:>11}  {:>11}\n",
+        "pane", "predicted", "localization", "angle °", "area", "predicted"
+    );
+    let opt = |v: Option<f64>, digits: usize| {
+        v.map_or_else(|| "—".to_owned(), |v| format!("{v:.digits$}"))
+    };
+    for p in &e.panes {
+        out += &format!(
+            "{:>5}  {:>9}  {:>14}  {:>9}  {:>11.3}  {:>11}\n",
+            p.truth_id,
+            p.predicted_id
+                .map_or_else(|| "—".to_owned(), |id| id.to_string()),
+            opt(p.localization_m, 3),
+            opt(p.angle_deg, 2),
+            p.true_area_m2,
+            opt(p.predicted_area_m2, 3),
+        );
+    }
+    out += &errors("localization error", &e.localization_m, 3, "");
+    out += &errors("angle error", &e.angle_deg, 2, "°");
+    out += &errors("area error", &e.area_error_m2, 3, " m²");
+    out += &errors("area error", &e.area_error_pct, 1, " %");
     out
 }

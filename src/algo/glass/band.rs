@@ -1,0 +1,71 @@
+//! The frame points of a window view: the index's points in the band along the mask's
+//! convex hull, per angular segment of the band the nearest depth cluster (seed 001).
+
+use nalgebra::Vector3;
+
+use super::dbscan::dbscan_1d;
+use super::{GlassParams, WindowView};
+use crate::algo::segment::edit::hull::{convex_hull_mask, hull_buffer_band};
+use crate::model::PointCloud;
+
+/// A point of the band.
+struct BandPoint {
+    position: Vector3<f64>,
+    depth: f64,
+}
+
+/// World positions of the frame points of `view`.
+pub fn frame_points(
+    view: &WindowView<'_>,
+    cloud: &PointCloud,
+    params: &GlassParams,
+) -> Vec<Vector3<f64>> {
+    let hull = convex_hull_mask(view.mask);
+    let area = hull.area();
+    if area == 0 {
+        return Vec::new();
+    }
+    let band_px = (params.band_fraction * (area as f64).sqrt()).max(params.min_band_px);
+    let band = hull_buffer_band(view.mask, band_px as f32);
+    let w = hull.width() as usize;
+    let (mut sx, mut sy) = (0.0, 0.0);
+    for (i, _) in hull.as_slice().iter().enumerate().filter(|(_, v)| **v != 0) {
+        sx += (i % w) as f64 + 0.5;
+        sy += (i / w) as f64 + 0.5;
+    }
+    let (cx, cy) = (sx / area as f64, sy / area as f64);
+    let centre = view.camera.center_in_world();
+    let segments = params.segments.max(1);
+    let mut by_segment: Vec<Vec<BandPoint>> = (0..segments).map(|_| Vec::new()).collect();
+    let in_band = band.as_slice();
+    let segment_of = |pixel: usize| {
+        let (px, py) = ((pixel % w) as f64 + 0.5, (pixel / w) as f64 + 0.5);
+        let angle = (py - cy).atan2(px - cx) + std::f64::consts::PI;
+        ((angle / std::f64::consts::TAU * segments as f64) as usize).min(segments - 1)
+    };
+    for &(point, pixel) in &view.index.point_pixel {
+        if in_band.get(pixel as usize).is_none_or(|&b| b == 0) {
+            continue;
+        }
+        let position = cloud.world_position(point as usize);
+        by_segment[segment_of(pixel as usize)].push(BandPoint {
+            position,
+            depth: (position - centre).norm(),
+        });
+    }
+    let mut frame = Vec::new();
+    for points in by_segment.iter().filter(|s| !s.is_empty()) {
+        let depths: Vec<f64> = points.iter().map(|p| p.depth).collect();
+        let mut sorted = depths.clone();
+        let mid = sorted.len() / 2;
+        let median = *sorted.select_nth_unstable_by(mid, f64::total_cmp).1;
+        let eps = params.depth_eps_fraction * median;
+        if let Some(nearest) = dbscan_1d(&depths, eps, params.min_points)
+            .into_iter()
+            .next()
+        {
+            frame.extend(nearest.iter().map(|&k| points[k].position));
+        }
+    }
+    frame
+}

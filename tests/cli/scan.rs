@@ -1,0 +1,407 @@
+//! The scanner pipeline of SPEC §6 through the binary, on the scan demo (`ashlar demo
+//! --scan`, seeds other than the ones its defaults were explored on): stations read from
+//! the demo's E57 files, panoramas and virtual views with their pixel ↔ point index
+//! (checked both ways, the views against OpenCV's projection), masks mapped back through
+//! the index, glass panes from exact and dilated masks, and a glass door located by its
+//! own points.
+
+use std::path::{Path, PathBuf};
+
+use ashlar::io::mask_png::{read_label_png, write_label_png};
+use ashlar::io::pixel_index::read_pixel_index;
+use ashlar::io::scene::{SceneOverrides, load_scene};
+use ashlar::model::labels::building_class_id::{DOOR, GLASS};
+use ashlar::model::{LabelImage, LabelSet, NO_POINT};
+use serde_json::Value;
+
+use crate::support::*;
+
+/// `ashlar demo --scan` then `ashlar panoramas` into `dir`: (scan demo, panorama scene).
+fn scan_and_panoramas(dir: &Scratch, seed: u64) -> (PathBuf, PathBuf) {
+    let (demo, panoramas) = (dir.path("scan"), dir.path("panoramas"));
+    let seed = seed.to_string();
+    let run = ashlar(&[
+        "demo",
+        "--scan",
+        "--headless",
+        "--seed",
+        &seed,
+        "--out",
+        demo.to_str().unwrap(),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let run = ashlar_on("panoramas", &demo, &["--out", panoramas.to_str().unwrap()]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    (demo, panoramas)
+}
+
+fn json(path: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+#[test]
+fn the_scan_demo_is_a_scene_of_two_structured_stations_with_aligned_truth() {
+    let dir = Scratch::new("scan-demo");
+    let demo = dir.path("scan");
+    let run = ashlar(&[
+        "demo",
+        "--scan",
+        "--headless",
+        "--seed",
+        "5",
+        "--points",
+        "200000",
+        "--out",
+        demo.to_str().unwrap(),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let run = ashlar_on("info", &demo, &["--json"]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let info: Value = serde_json::from_str(&stdout(&run)).unwrap();
+    let stations = info["stations"].as_array().unwrap();
+    assert_eq!(stations.len(), 2, "{info}");
+    for s in stations {
+        let [rows, columns] = [0, 1].map(|k| s["grid"][k].as_u64().unwrap());
+        // 150° of polar angle at the azimuth step: rows = columns · 150 / 360.
+        assert_eq!(rows, (columns as f64 * 150.0 / 360.0).round() as u64);
+        // Every beam of the closed room returns.
+        assert!(
+            s["points"].as_u64().unwrap() >= rows * columns * 98 / 100,
+            "{s}"
+        );
+        assert!(
+            (1.3..1.7).contains(&s["centre"][2].as_f64().unwrap()),
+            "scanner height {s}"
+        );
+    }
+    // The truth cloud holds the points the scene reads, in its order.
+    let scene = load_scene(&demo, &SceneOverrides::default()).unwrap();
+    let cloud = scene.cloud.unwrap();
+    let truth = ashlar::io::read_point_cloud(
+        &demo.join("gt/cloud_labels.ply"),
+        &LabelSet::building_default(),
+    )
+    .unwrap();
+    assert_eq!(truth.len(), cloud.len());
+    for i in (0..cloud.len()).step_by(997) {
+        let d = (truth.world_position(i) - cloud.world_position(i)).norm();
+        assert!(d < 1e-4, "point {i} is {d} m from its truth");
+    }
+    assert_eq!(
+        scene.labels,
+        LabelSet::building_default(),
+        "classes.json is the scene's"
+    );
+}
+
+#[test]
+fn panorama_pixels_and_points_name_each_other_and_views_project_as_opencv() {
+    let dir = Scratch::new("scan-panoramas");
+    let (_, panoramas) = scan_and_panoramas(&dir, 17);
+    let scene = load_scene(&panoramas, &SceneOverrides::default()).unwrap();
+    let cloud = scene.cloud.as_ref().unwrap();
+    assert_eq!(
+        scene.images.len(),
+        2 * 9,
+        "a panorama and 8 views per station"
+    );
+    for image in &scene.images {
+        let index = read_pixel_index(&scene.pixel_index_path(image).unwrap()).unwrap();
+        let centre = image.camera.center_in_world();
+        let range = |p: u32| (cloud.world_position(p as usize) - centre).norm();
+        for &(point, pixel) in index.point_pixel.iter().step_by(7) {
+            // The point falls in its pixel…
+            let [u, v] = image
+                .camera
+                .project(&cloud.world_position(point as usize))
+                .unwrap();
+            assert_eq!(pixel, v as u32 * index.width + u as u32, "{}", image.name);
+            // …and the pixel shows it or a nearer point.
+            let shown = index.pixel_point[pixel as usize];
+            assert!(shown != NO_POINT && range(shown) <= range(point) + 1e-9);
+        }
+    }
+    // A virtual view against cv2.projectPoints with the pose and intrinsics of cameras.json.
+    let view = scene.image("station_01_yaw045").unwrap();
+    let index = read_pixel_index(&scene.pixel_index_path(view).unwrap()).unwrap();
+    let sample: Vec<(u32, u32)> = index.point_pixel.iter().step_by(41).copied().collect();
+    let world: Vec<[f64; 3]> = sample
+        .iter()
+        .map(|&(p, _)| cloud.world_position(p as usize).into())
+        .collect();
+    let points = dir.write("points.json", serde_json::to_string(&world).unwrap());
+    let python = std::env::var("ASHLAR_PYTHON").unwrap_or_else(|_| "python3".to_owned());
+    let run = std::process::Command::new(python)
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/scripts/view_reference.py"
+        ))
+        .arg(panoramas.join("cameras.json"))
+        .arg(&view.name)
+        .arg(&points)
+        .output()
+        .expect("python3 with OpenCV (scripts/test.sh installs it)");
+    assert!(run.status.success(), "{}", stderr(&run));
+    let reference: Vec<[f64; 2]> = serde_json::from_str(&stdout(&run)).unwrap();
+    assert!(sample.len() > 1000);
+    let mut off = 0;
+    for (&(_, pixel), [u, v]) in sample.iter().zip(&reference) {
+        let (col, row) = (pixel % index.width, pixel / index.width);
+        // Points within 1e-6 px of a pixel edge may round either way.
+        let inside =
+            |x: f64, cell: u32| x >= f64::from(cell) - 1e-6 && x < f64::from(cell + 1) + 1e-6;
+        if !(inside(*u, col) && inside(*v, row)) {
+            off += 1;
+        }
+    }
+    assert_eq!(
+        off,
+        0,
+        "{off} of {} points outside the pixel OpenCV puts them in",
+        sample.len()
+    );
+}
+
+/// Writes the demo's masks with the glass class (and its instances) dilated by `radius` px.
+fn dilated_glass_masks(demo: &Path, out: &Path, radius: u32) {
+    std::fs::create_dir_all(out.join("instances")).unwrap();
+    let masks = demo.join("gt/masks");
+    for entry in std::fs::read_dir(&masks).unwrap().flatten() {
+        let path = entry.path();
+        if path.extension().is_none_or(|e| e != "png") {
+            continue;
+        }
+        let name = path.file_name().unwrap();
+        let read = |p: &Path| {
+            let (width, height, values) = read_label_png(p).unwrap();
+            LabelImage {
+                width,
+                height,
+                values,
+            }
+        };
+        let classes = read(&path);
+        let instances = read(&masks.join("instances").join(name));
+        let grown = ashlar::demo::perturb::dilated(&classes, &[GLASS], radius);
+        // Each grown glass pixel takes the instance of the nearest original glass pixel.
+        let glass_ids: Vec<u16> = (0..classes.values.len())
+            .filter(|&i| classes.values[i] == GLASS)
+            .map(|i| instances.values[i])
+            .collect::<std::collections::BTreeSet<_>>()
+            .into_iter()
+            .collect();
+        let grown_ids = ashlar::demo::perturb::dilated(
+            &LabelImage {
+                values: (0..instances.values.len())
+                    .map(|i| {
+                        if classes.values[i] == GLASS {
+                            instances.values[i]
+                        } else {
+                            0
+                        }
+                    })
+                    .collect(),
+                ..instances.clone()
+            },
+            &glass_ids,
+            radius,
+        );
+        let ids: Vec<u16> = (0..grown.values.len())
+            .map(|i| {
+                if grown.values[i] == GLASS {
+                    grown_ids.values[i]
+                } else {
+                    instances.values[i]
+                }
+            })
+            .collect();
+        write_label_png(&out.join(name), grown.width, grown.height, &grown.values).unwrap();
+        write_label_png(
+            &out.join("instances").join(name),
+            grown.width,
+            grown.height,
+            &ids,
+        )
+        .unwrap();
+    }
+}
+
+/// `ashlar glass` with `masks`, then `ashlar evaluate` against the demo's window truth.
+fn glass_errors(dir: &Scratch, demo: &Path, panoramas: &Path, masks: &Path, tag: &str) -> Value {
+    let (table, report) = (
+        dir.path(&format!("glass-{tag}.csv")),
+        dir.path(&format!("glass-{tag}.json")),
+    );
+    let run = ashlar_on(
+        "glass",
+        panoramas,
+        &[
+            "--masks",
+            masks.to_str().unwrap(),
+            "--out",
+            table.to_str().unwrap(),
+        ],
+    );
+    assert!(run.status.success(), "{}", stderr(&run));
+    let truth = demo.join("gt/windows.csv");
+    let run = ashlar(&[
+        "evaluate",
+        table.to_str().unwrap(),
+        "--truth",
+        truth.to_str().unwrap(),
+        "--json",
+        report.to_str().unwrap(),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    json(&report)
+}
+
+#[test]
+fn glass_panes_from_exact_and_dilated_masks_stay_within_their_margins() {
+    // Measured on seeds 17 and 29 (BENCHMARKS.md): exact masks up to 0.057 m, 2.7°, 13 %;
+    // glass masks dilated by 3 px up to 0.132 m, 2.5°, 23 %. Seed 001 reports 0.09 m,
+    // 3.14° and 0.27 m². The margins catch a pipeline that loses the frame (the band
+    // misses it, or the far cluster wins): that moves panes by metres.
+    for seed in [17, 29] {
+        let dir = Scratch::new(&format!("scan-glass-{seed}"));
+        let (demo, panoramas) = scan_and_panoramas(&dir, seed);
+        let dilated = dir.path("dilated");
+        dilated_glass_masks(&demo, &dilated, 3);
+        for (tag, masks, [loc, angle, area]) in [
+            ("exact", demo.join("gt/masks"), [0.08, 4.0, 20.0]),
+            ("dilated", dilated, [0.18, 4.0, 30.0]),
+        ] {
+            let e = glass_errors(&dir, &demo, &panoramas, &masks, tag);
+            assert_eq!(
+                (e["true_panes"].as_u64(), e["found"].as_u64()),
+                (Some(3), Some(3)),
+                "seed {seed} {tag}: {e}"
+            );
+            let max = |key: &str| e[key]["max"].as_f64().unwrap();
+            assert!(max("localization_m") <= loc, "seed {seed} {tag}: {e}");
+            assert!(max("angle_deg") <= angle, "seed {seed} {tag}: {e}");
+            assert!(max("area_error_pct") <= area, "seed {seed} {tag}: {e}");
+        }
+    }
+}
+
+#[test]
+fn a_glass_door_is_located_by_its_own_points_not_the_corridor_behind_it() {
+    // Seed 001: 0.019 m with the see-through points removed, 0.46 m without. Measured here
+    // (seeds 17, 29): 0.020 / 0.012 m with, 0.48 / 0.45 m without.
+    let dir = Scratch::new("scan-door");
+    let (demo, panoramas) = scan_and_panoramas(&dir, 29);
+    let (table, report) = (dir.path("glass.csv"), dir.path("glass.json"));
+    let masks = demo.join("gt/masks");
+    let run = ashlar_on(
+        "glass",
+        &panoramas,
+        &[
+            "--masks",
+            masks.to_str().unwrap(),
+            "--out",
+            table.to_str().unwrap(),
+            "--json",
+            report.to_str().unwrap(),
+        ],
+    );
+    assert!(run.status.success(), "{}", stderr(&run));
+    let found = json(&report);
+    let truth = std::fs::read_to_string(demo.join("gt/objects.csv")).unwrap();
+    let mut doors = 0;
+    for line in truth.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let (id, class, glass) = (
+            f[0].parse::<u64>().unwrap(),
+            f[1].parse::<u16>().unwrap(),
+            f[2] == "1",
+        );
+        let centre: Vec<f64> = f[3..6].iter().map(|v| v.parse().unwrap()).collect();
+        let object = found["objects"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|o| o["instance"].as_u64() == Some(id))
+            .unwrap_or_else(|| panic!("object {id} not in {found}"));
+        let error = |key: &str| {
+            (0..3)
+                .map(|k| (object[key][k].as_f64().unwrap() - centre[k]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        if glass {
+            assert_eq!(class, DOOR);
+            doors += 1;
+            assert!(error("centroid") <= 0.04, "{object}");
+            assert!(
+                error("centroid_all") >= 0.3,
+                "the corridor pulls it without removal: {object}"
+            );
+        } else {
+            assert_eq!(
+                object["see_through"], 0,
+                "nothing is seen through a solid object: {object}"
+            );
+            assert!(error("centroid") <= 0.03, "{object}");
+        }
+    }
+    assert_eq!(doors, 1);
+}
+
+#[test]
+fn masks_on_a_panorama_label_exactly_the_points_behind_their_pixels() {
+    // One panorama's truth masks, no growth: each point the index places in a pixel takes
+    // that pixel's class; no depth test drops a point or adds one from behind.
+    let dir = Scratch::new("scan-backprojection");
+    let (demo, panoramas) = scan_and_panoramas(&dir, 17);
+    let masks = dir.path("one");
+    std::fs::create_dir_all(&masks).unwrap();
+    std::fs::copy(
+        demo.join("gt/masks/station_02.png"),
+        masks.join("station_02.png"),
+    )
+    .unwrap();
+    let out = dir.path("labels.ply");
+    let run = ashlar_on(
+        "propagate",
+        &panoramas,
+        &[
+            "--masks",
+            masks.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--no-grow",
+        ],
+    );
+    assert!(run.status.success(), "{}", stderr(&run));
+    let labels = LabelSet::building_default();
+    let cloud = ashlar::io::read_point_cloud(&out, &labels).unwrap();
+    let scene = load_scene(&panoramas, &SceneOverrides::default()).unwrap();
+    let index = read_pixel_index(
+        &scene
+            .pixel_index_path(scene.image("station_02").unwrap())
+            .unwrap(),
+    )
+    .unwrap();
+    let (_, _, mask) = read_label_png(&masks.join("station_02.png")).unwrap();
+    let mut inside = vec![false; cloud.len()];
+    let (mut agree, mut wrong, mut total) = (0usize, 0usize, 0usize);
+    for &(point, pixel) in &index.point_pixel {
+        inside[point as usize] = true;
+        let want = mask[pixel as usize];
+        if want != 0 {
+            total += 1;
+            let got = cloud.labels.class[point as usize];
+            agree += usize::from(got == want);
+            wrong += usize::from(got != want && got != 0);
+        }
+    }
+    // No point takes another class than its pixel's. Points seen at a grazing angle (the
+    // far ceiling) weigh nothing in fusion and stay unlabeled: 95 % of them on seed 17.
+    assert_eq!(wrong, 0);
+    assert!(agree as f64 >= 0.9 * total as f64, "{agree} of {total}");
+    let outside = (0..cloud.len())
+        .filter(|&i| !inside[i] && cloud.labels.class[i] != 0)
+        .count();
+    assert_eq!(outside, 0, "points of the other station took labels");
+}
