@@ -19,7 +19,7 @@ use crate::algo::glass::{GlassPane, GlassParams, WindowView, extract_pane, merge
 use crate::algo::segment::edit::morph::components;
 use crate::io::glass_table::{glass_csv, write_glass_csv};
 use crate::io::masks::read_mask_dir;
-use crate::io::pixel_index::read_pixel_index;
+use crate::io::pixel_index::read_scene_image_index;
 use crate::io::write_atomically;
 use crate::model::{Camera, CameraModel, LabelImage, Mask, PixelIndex, PointCloud, Scene};
 
@@ -98,15 +98,13 @@ pub fn run(args: &GlassArgs) -> anyhow::Result<()> {
         let Some(classes) = masks.classes.as_ref() else {
             continue;
         };
-        let Some(path) = scene.pixel_index_path(image) else {
+        let Some(index) = read_scene_image_index(&scene, image, cloud.len())? else {
             eprintln!(
                 "warning: {}: no pixel index (not an image synthesized by `ashlar panoramas`), skipped",
                 image.name
             );
             continue;
         };
-        let index = read_pixel_index(&path)?;
-        check_index(&index, &image.camera, cloud, &path)?;
         indexed += 1;
         let up = camera_up(&image.camera);
         for (instance, mask) in windows(classes, masks.instances.as_ref(), glass) {
@@ -151,34 +149,6 @@ pub fn run(args: &GlassArgs) -> anyhow::Result<()> {
         println!(
             "object {} (class {}): {} of {} points were seen through its glass and removed",
             o.instance, o.class, o.see_through, o.points
-        );
-    }
-    Ok(())
-}
-
-/// An index must describe this image's pixels and this cloud's points.
-fn check_index(
-    index: &PixelIndex,
-    camera: &Camera,
-    cloud: &PointCloud,
-    path: &std::path::Path,
-) -> anyhow::Result<()> {
-    if (index.width, index.height) != (camera.width, camera.height) {
-        bail!(
-            "{}: the index is {}×{} but its image is {}×{}",
-            path.display(),
-            index.width,
-            index.height,
-            camera.width,
-            camera.height
-        );
-    }
-    if index.cloud_len != cloud.len() as u64 {
-        bail!(
-            "{}: the index refers to a {}-point cloud, the scene's has {} (was the cloud replaced?)",
-            path.display(),
-            index.cloud_len,
-            cloud.len()
         );
     }
     Ok(())

@@ -15,7 +15,7 @@ use crate::algo::propagate::{Criteria, MaskedImage, PropagateParams, PropagateRe
 use crate::algo::summary::PropagationSummary;
 use crate::export::write_split_classes;
 use crate::io::masks::{ImageMasks, read_mask_dir};
-use crate::io::pixel_index::read_pixel_index;
+use crate::io::pixel_index::read_scene_image_index;
 use crate::io::scene::read_label_set;
 use crate::io::summary_csv::write_summary_csv;
 use crate::model::{PixelIndex, Scene};
@@ -199,40 +199,18 @@ pub fn run(args: &PropagateArgs) -> anyhow::Result<()> {
 }
 
 /// The pixel ↔ point index of each photo with a class mask (in the order of
-/// [`masked_images`]), for images synthesized from scans; an index of another cloud or
-/// image size is an error.
+/// [`masked_images`]), for images synthesized from scans.
 fn pixel_indices(
     scene: &Scene,
     masks: &[ImageMasks],
     cloud_len: usize,
 ) -> anyhow::Result<Vec<Option<PixelIndex>>> {
-    masks
+    let indices = masks
         .iter()
         .filter(|m| m.classes.is_some())
-        .map(|m| {
-            let image = &scene.images[m.image];
-            let Some(path) = scene.pixel_index_path(image) else {
-                return Ok(None);
-            };
-            let index = read_pixel_index(&path)?;
-            let camera = &image.camera;
-            if (index.width, index.height) != (camera.width, camera.height)
-                || index.cloud_len != cloud_len as u64
-            {
-                bail!(
-                    "{}: a {}×{} index of a {}-point cloud, but the image is {}×{} and the \
-                     cloud has {cloud_len} points",
-                    path.display(),
-                    index.width,
-                    index.height,
-                    index.cloud_len,
-                    camera.width,
-                    camera.height
-                );
-            }
-            Ok(Some(index))
-        })
-        .collect()
+        .map(|m| read_scene_image_index(scene, &scene.images[m.image], cloud_len))
+        .collect::<Result<_, _>>()?;
+    Ok(indices)
 }
 
 /// Marks the photos named in `stems` as partly annotated; a stem that names no photo

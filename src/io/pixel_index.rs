@@ -9,7 +9,7 @@ use std::io::{Read, Write};
 use std::path::Path;
 
 use super::{FormatError, write_atomically};
-use crate::model::{NO_POINT, PixelIndex};
+use crate::model::{NO_POINT, PixelIndex, Scene, SceneImage};
 
 const MAGIC: &[u8; 8] = b"ASHLARPX";
 const VERSION: u32 = 1;
@@ -121,6 +121,41 @@ pub fn read_pixel_index(path: &Path) -> Result<PixelIndex, FormatError> {
         pixel_point,
         point_pixel,
     })
+}
+
+/// The index of one image of `scene`, when the scene has one for it, checked against the
+/// image's size and the length of the cloud its point ids refer to (a cloud replaced
+/// since `ashlar panoramas` wrote it is refused).
+pub fn read_scene_image_index(
+    scene: &Scene,
+    image: &SceneImage,
+    cloud_len: usize,
+) -> Result<Option<PixelIndex>, FormatError> {
+    let Some(path) = scene.pixel_index_path(image) else {
+        return Ok(None);
+    };
+    let index = read_pixel_index(&path)?;
+    let camera = &image.camera;
+    if (index.width, index.height) != (camera.width, camera.height) {
+        return Err(FormatError::file(
+            &path,
+            format!(
+                "the index is {}×{} but its image is {}×{}",
+                index.width, index.height, camera.width, camera.height
+            ),
+        ));
+    }
+    if index.cloud_len != cloud_len as u64 {
+        return Err(FormatError::file(
+            &path,
+            format!(
+                "the index refers to a {}-point cloud, the scene's has {cloud_len} (was the \
+                 cloud replaced?)",
+                index.cloud_len
+            ),
+        ));
+    }
+    Ok(Some(index))
 }
 
 #[cfg(test)]

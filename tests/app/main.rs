@@ -7,6 +7,7 @@ mod damage;
 mod large_photos;
 mod mask_import;
 mod project;
+mod scan;
 mod support;
 mod view3d;
 mod workflow;

@@ -13,6 +13,8 @@ use crate::algo::glass::GlassPane;
 /// The comparison of two glass tables.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct GlassEvaluation {
+    /// `"glass"`.
+    pub kind: &'static str,
     /// Panes farther apart than this were not paired (metres).
     pub match_distance: f64,
     /// Panes in the truth.
@@ -89,6 +91,7 @@ pub fn evaluate_glass(
     };
     let area_error = |p: &PanePair| (p.predicted_area_m2.unwrap_or(0.0) - p.true_area_m2).abs();
     GlassEvaluation {
+        kind: "glass",
         match_distance,
         true_panes: truth.len(),
         predicted_panes: prediction.len(),

@@ -79,8 +79,8 @@ const KINDS: &str = "two annotated clouds (.ply, .las, .laz), two masks folders,
                      tables (.csv with the SPEC §8 columns) or two glass tables (.csv with \
                      the SPEC §6 columns)";
 
-/// What `path` holds, from its kind and (for a CSV) its header: the place other tables
-/// (seed 001's glass CSV) join, told apart by their headers.
+/// What `path` holds, from its kind and (for a CSV) its header: damage and glass tables
+/// are told apart by their columns.
 fn classify(path: &Path) -> anyhow::Result<Input> {
     if path.is_dir() {
         return Ok(Input::Masks);

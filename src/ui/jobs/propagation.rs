@@ -14,6 +14,7 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
 use crate::algo::propagate::{PropagateParams, PropagateReport, propagate};
+use crate::io::pixel_index::read_scene_image_index;
 use crate::model::{PointLabels, Scene};
 
 use crate::ui::state::document::{ImageAnnotation, masked_images};
@@ -134,7 +135,19 @@ fn run(
     };
     let mut cloud = cloud.clone();
     cloud.labels = input.seed.clone();
-    let images = masked_images(&input.annotations, &input.scene);
+    // Images synthesized from scans map their masks through their pixel ↔ point index.
+    let indices = input
+        .annotations
+        .iter()
+        .zip(&input.scene.images)
+        .filter(|(a, _)| a.as_ref().is_some_and(ImageAnnotation::is_labeled))
+        .map(|(_, image)| read_scene_image_index(&input.scene, image, cloud.len()))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| e.to_string())?;
+    let mut images = masked_images(&input.annotations, &input.scene);
+    for (image, index) in images.iter_mut().zip(&indices) {
+        image.pixel_index = index.as_ref();
+    }
     if images.is_empty() {
         return Err("no photo is labelled yet: accept a mask first".into());
     }
