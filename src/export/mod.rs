@@ -1,7 +1,8 @@
 //! Exporting a project (SPEC §2 export, §8 `ashlar export`): the annotated cloud as PLY
 //! or LAS 1.4, one cloud per class, the masks as a `--masks` folder, and COCO JSON; and the
 //! damage review's and the evaluation's HTML reports ([`damage_report`],
-//! [`evaluation_report`]).
+//! [`evaluation_report`]); a scan's panoramas and virtual views as a scene
+//! ([`panorama_scene`]).
 //!
 //! Cloud exports put the project's point labels on the scene's cloud (same points, same
 //! order) and write it with [`crate::io::write_point_cloud`], so they follow the same
@@ -13,6 +14,7 @@ pub mod damage_report;
 pub mod evaluation_report;
 pub mod html;
 pub mod masks;
+pub mod panorama_scene;
 pub mod split;
 
 use std::path::{Path, PathBuf};

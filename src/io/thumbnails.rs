@@ -13,13 +13,7 @@ use image::RgbImage;
 use super::photo::decode_photo;
 use super::write_atomically;
 use crate::model::PixelGrid;
-
-/// FNV-1a, 64 bits (Fowler, Noll, Vo): a stable hash for file names.
-fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
-    })
-}
+use crate::util::file_key::{file_identity, fnv1a};
 
 /// Thumbnails of a given width in a cache folder.
 #[derive(Clone, Debug)]
@@ -50,16 +44,7 @@ impl ThumbnailCache {
     /// photo's file cannot be read.
     pub fn entry(&self, photo: &Path, grid: PixelGrid) -> Option<PathBuf> {
         let dir = self.dir.as_ref()?;
-        let meta = std::fs::metadata(photo).ok()?;
-        let modified = meta
-            .modified()
-            .ok()
-            .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
-            .map_or(0, |d| d.as_nanos());
-        let canonical = std::fs::canonicalize(photo).unwrap_or_else(|_| photo.to_owned());
-        let mut key = canonical.to_string_lossy().into_owned().into_bytes();
-        key.extend_from_slice(&meta.len().to_le_bytes());
-        key.extend_from_slice(&modified.to_le_bytes());
+        let mut key = file_identity(photo)?;
         key.push(u8::from(grid == PixelGrid::Upright));
         key.extend_from_slice(&self.width.to_le_bytes());
         Some(dir.join(format!("{:016x}.png", fnv1a(&key))))
@@ -103,13 +88,6 @@ impl ThumbnailCache {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn fnv1a_matches_the_published_test_vectors() {
-        assert_eq!(fnv1a(b""), 0xcbf2_9ce4_8422_2325);
-        assert_eq!(fnv1a(b"a"), 0xaf63_dc4c_8601_ec8c);
-        assert_eq!(fnv1a(b"foobar"), 0x8594_4171_f739_67e8);
-    }
 
     #[test]
     fn a_thumbnail_is_decoded_once_and_made_again_when_the_photo_changes() {

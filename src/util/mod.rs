@@ -1,11 +1,12 @@
 //! Plumbing shared by every layer, with no knowledge of scenes or formats: a seeded random
 //! generator, bit sets, packed normals, the parallel scatter helper, software prefetch and
 //! the allocator policy between memory-heavy stages, base64 for inlined pictures, whether a
-//! process still runs, catching a library's panic on bad input, the user's cache folder.
+//! process still runs, catching a library's panic on bad input, the user's cache folder and cache keys of files.
 
 pub mod base64;
 pub mod bitset;
 pub mod cache_root;
+pub mod file_key;
 pub(crate) mod freed_memory;
 pub mod packed_normal;
 pub(crate) mod prefetch;

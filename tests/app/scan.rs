@@ -1,32 +1,33 @@
-//! A scan's panorama scene (`ashlar demo --scan`, then `ashlar panoramas`) in the real app:
-//! it opens with its equirectangular panoramas and virtual views, and Propagate maps a
-//! panorama's masks through the pixel ↔ point index: only the points of that station's
-//! scan take labels from it, each its own pixel's class, although the other station's
-//! points lie on the same walls the panorama's camera sees.
+//! Scans in the real app (`ashlar demo --scan`): the E57 scan opens as its stations'
+//! panoramas and virtual views (made once into the cache), the same images and indices
+//! as the scene `ashlar panoramas` writes; Propagate maps a panorama's masks through the
+//! pixel ↔ point index: only the points of that station's scan take labels from it, each
+//! its own pixel's class, although the other station's points lie on the same walls the
+//! panorama's camera sees.
 
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use ashlar::io::mask_png::{read_label_png, write_label_png};
 use ashlar::io::pixel_index::read_pixel_index;
-use ashlar::model::LabelSource;
+use ashlar::io::scene::{SceneOverrides, load_scene};
+use ashlar::model::{LabelSource, Scene};
+use ashlar::ui::OpenRequest;
 
 use super::support::{self, run_until};
 
-#[test]
-fn a_panorama_scene_opens_and_propagates_through_its_index() {
-    let dir = support::temp_dir("scan");
+/// `ashlar demo --scan` into `dir/scan`, then `ashlar panoramas` into `dir/panoramas`.
+fn scan_demo(dir: &Path) -> (PathBuf, PathBuf) {
     let (scan, panoramas) = (dir.join("scan"), dir.join("panoramas"));
     let ashlar = |args: &[&str]| {
         let run = std::process::Command::new(env!("CARGO_BIN_EXE_ashlar"))
             .args(args)
             .output()
             .unwrap();
-        assert!(
-            run.status.success(),
-            "{}",
-            String::from_utf8_lossy(&run.stderr)
-        );
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert!(run.status.success(), "{stderr}");
     };
+    let out = scan.to_str().unwrap();
     ashlar(&[
         "demo",
         "--scan",
@@ -36,27 +37,66 @@ fn a_panorama_scene_opens_and_propagates_through_its_index() {
         "--seed",
         "5",
         "--out",
-        scan.to_str().unwrap(),
+        out,
     ]);
-    ashlar(&[
-        "panoramas",
-        scan.to_str().unwrap(),
-        "--out",
-        panoramas.to_str().unwrap(),
-    ]);
+    ashlar(&["panoramas", out, "--out", panoramas.to_str().unwrap()]);
+    (scan, panoramas)
+}
 
+/// The app with `path` open.
+fn open(path: &Path) -> egui_kittest::Harness<'static, ashlar::ui::AshlarApp> {
     let mut options = support::options(None);
-    options.open = Some(ashlar::ui::OpenRequest::Scene(panoramas.clone()));
+    options.open = Some(OpenRequest::Scene(path.to_owned()));
     let mut harness = support::harness(options);
-    run_until(
-        &mut harness,
-        "the panorama scene",
-        Duration::from_secs(300),
-        |app| app.workspace().is_some(),
-    );
-    let ws = harness.state().workspace().unwrap();
-    assert_eq!(ws.scene().images.len(), 18, "2 panoramas and 16 views");
-    let cloud_len = ws.scene().cloud.as_ref().unwrap().len();
+    run_until(&mut harness, "the scene", Duration::from_secs(300), |app| {
+        app.workspace().is_some()
+    });
+    harness
+}
+
+#[test]
+fn an_e57_scan_opens_as_the_panoramas_that_ashlar_panoramas_writes() {
+    let dir = support::temp_dir("scan-open");
+    let (scan, panoramas) = scan_demo(&dir);
+    let harness = open(&scan);
+    let scene = harness.state().workspace().unwrap().scene();
+    let written = load_scene(&panoramas, &SceneOverrides::default()).unwrap();
+    let keys = |s: &Scene| {
+        s.images
+            .iter()
+            .map(|i| i.key().to_owned())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(keys(scene), keys(&written));
+    assert_eq!(scene.images.len(), 18, "a panorama and 8 views per station");
+    assert_eq!(scene.stations.len(), 2);
+    let index =
+        |s: &Scene, k: usize| read_pixel_index(&s.pixel_index_path(&s.images[k]).unwrap()).unwrap();
+    for k in 0..scene.images.len() {
+        assert_eq!(scene.images[k].camera, written.images[k].camera);
+        assert_eq!(
+            index(scene, k),
+            index(&written, k),
+            "{}",
+            scene.images[k].key()
+        );
+    }
+}
+
+#[test]
+fn a_panorama_scene_propagates_through_its_index() {
+    let dir = support::temp_dir("scan-propagate");
+    let (scan, panoramas) = scan_demo(&dir);
+    let mut harness = open(&panoramas);
+    let cloud_len = harness
+        .state()
+        .workspace()
+        .unwrap()
+        .scene()
+        .cloud
+        .as_ref()
+        .unwrap()
+        .len();
 
     let masks = dir.join("masks");
     std::fs::create_dir_all(&masks).unwrap();

@@ -2,7 +2,8 @@
 //! progress for the loading screen.
 //!
 //! The demo scene is generated once per parameter set into the cache folder
-//! (`$XDG_CACHE_HOME/ashlar`, else `~/.cache/ashlar`) and reused afterwards. After the scene
+//! (`$XDG_CACHE_HOME/ashlar`, else `~/.cache/ashlar`) and reused afterwards; so are the
+//! panoramas of a scan opened without photos. After the scene
 //! is read, the strip's thumbnails come from the thumbnail cache beside it
 //! ([`ThumbnailCache`]): a photo is decoded only the first time it is opened, or after it
 //! changed.
@@ -15,6 +16,7 @@ use image::RgbImage;
 
 use crate::algo::propagate::local_spacing;
 use crate::demo::{DemoParams, Progress, generate};
+use crate::export::panorama_scene::{PanoramaOptions, write_panorama_scene};
 use crate::io::project::{AutosaveKey, RecoverableAutosave, load_project};
 use crate::io::scene::{SceneOverrides, load_scene};
 use crate::io::thumbnails::ThumbnailCache;
@@ -22,6 +24,7 @@ use crate::model::{Project, Scene, SceneSource};
 use crate::ui::propagate_panel::GrowthControls;
 use crate::ui::state::document::Document;
 use crate::ui::state::project_io::from_project;
+use crate::util::file_key::{file_identity, fnv1a};
 
 /// Width of the strip's thumbnails, pixels.
 const THUMBNAIL_WIDTH: u32 = 160;
@@ -254,7 +257,10 @@ fn load_scene_at(
     report: &mut dyn FnMut(&str, f32),
 ) -> Result<LoadedScene, String> {
     report("reading the scene", 0.0);
-    let scene = load_scene(path, &SceneOverrides::default()).map_err(|e| e.to_string())?;
+    let mut scene = load_scene(path, &SceneOverrides::default()).map_err(|e| e.to_string())?;
+    if scene.images.is_empty() && !scene.stations.is_empty() {
+        scene = panorama_scene(&scene, path, report)?;
+    }
     let thumbnails = thumbnails(&scene, report);
     report("measuring the ground sampling distance", 1.0);
     let gsd_m = scene.gsd_median().unwrap_or(0.01);
@@ -274,6 +280,58 @@ fn load_scene_at(
         spacing,
         path: canonical(path),
     })
+}
+
+/// A scan without photos opens as its panoramas and virtual views (SPEC §6), made once into
+/// the cache folder (keyed by the scan files' paths, sizes and times) and read from there.
+fn panorama_scene(
+    scan: &Scene,
+    path: &Path,
+    report: &mut dyn FnMut(&str, f32),
+) -> Result<Scene, String> {
+    let dir = panorama_cache_dir(path);
+    // Two loads of one scan in this process (two windows, the tests) write it once: the
+    // folder swap is safe between processes, not between threads of one.
+    static SYNTHESIS: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _one_at_a_time = SYNTHESIS.lock().unwrap_or_else(|e| e.into_inner());
+    if !dir.join("scene.json").is_file() {
+        write_panorama_scene(
+            scan,
+            &dir,
+            &PanoramaOptions::default(),
+            &mut |done, total| {
+                report(
+                    "synthesizing the scan's panoramas",
+                    done as f32 / total.max(1) as f32,
+                );
+            },
+        )
+        .map_err(|e| format!("making the panoramas of {}: {e}", path.display()))?;
+    }
+    report("reading the panoramas", 1.0);
+    let mut scene = load_scene(&dir, &SceneOverrides::default()).map_err(|e| e.to_string())?;
+    scene.name.clone_from(&scan.name);
+    scene.stations.clone_from(&scan.stations);
+    Ok(scene)
+}
+
+/// The cache folder of the panoramas of the scan at `path` (a file or a folder of files).
+fn panorama_cache_dir(path: &Path) -> PathBuf {
+    let mut files: Vec<PathBuf> = if path.is_dir() {
+        std::fs::read_dir(path)
+            .map(|entries| entries.filter_map(Result::ok).map(|e| e.path()).collect())
+            .unwrap_or_default()
+    } else {
+        vec![path.to_owned()]
+    };
+    files.sort();
+    let mut key = canonical(path).to_string_lossy().into_owned().into_bytes();
+    for file in files.iter().filter(|f| f.is_file()) {
+        key.extend(file_identity(file).unwrap_or_default());
+    }
+    let base = crate::util::cache_root::user_cache_root()
+        .unwrap_or_else(|| std::env::temp_dir().join("ashlar"));
+    base.join("panoramas").join(format!("{:016x}", fnv1a(&key)))
 }
 
 fn canonical(path: &Path) -> PathBuf {
