@@ -12,6 +12,7 @@ use rayon::prelude::*;
 
 use super::evidence::{BOUNDARY_PX, BackgroundVotes};
 use super::fusion::{FusionParams, ViewInput, apply_fusion, fuse_views};
+use super::glass::see_through::see_through_points;
 use super::growing::{
     Colors, ColourRule, GrowingInput, GrowingParams, GrowingResult, Normals, WaveProgress,
     grow_regions,
@@ -22,8 +23,8 @@ use super::normals::{
 };
 use super::outliers::{OutlierParams, remove_statistical_outliers};
 use super::projection::{
-    BackgroundInput, ClassMask, CullBounds, MappingParams, MappingPoints, MappingResult, Spacing,
-    indexed::map_points_through_index, map_points,
+    BackgroundInput, ClassMask, CullBounds, MappingParams, MappingPoints, MappingResult,
+    Observation, Spacing, indexed::map_points_through_index, map_points,
 };
 use super::spatial_index::{IndexParams, SpatialIndex};
 use super::summary::{PropagationSummary, count_classes, summarize};
@@ -585,6 +586,12 @@ fn fuse_into_labels(
     (projected, weak)
 }
 
+/// Depth clusters of an object's points closer than this share of their median depth are
+/// one surface (as for glass frames: `GlassParams::depth_eps_fraction`).
+const SEE_THROUGH_EPS: f64 = super::glass::GlassParams::DEFAULT_DEPTH_EPS;
+/// DBSCAN's core size for the see-through test.
+const SEE_THROUGH_MIN_POINTS: usize = super::glass::GlassParams::DEFAULT_MIN_POINTS;
+
 /// One mapping per image, with the image's mask confidence.
 type ImageMaps = Vec<(MappingResult, f32)>;
 
@@ -660,21 +667,30 @@ fn map_images(
                 weights,
                 confidence: image.confidence,
             });
-            class_maps.push((
-                map(i, image.camera, image.pixel_index, image.classes, against)?,
-                image.confidence,
-            ));
+            let mut classes = map(i, image.camera, image.pixel_index, image.classes, against)?;
             if let Some(instances) = image.instances {
                 let against = (!image.partial).then_some(BackgroundInput {
                     votes: &mut *instance_background,
                     weights,
                     confidence: image.confidence,
                 });
-                instance_maps.push((
-                    map(i, image.camera, image.pixel_index, instances, against)?,
-                    image.confidence,
-                ));
+                let mut objects = map(i, image.camera, image.pixel_index, instances, against)?;
+                // Through an image's index every point behind a pixel is seen, so an
+                // object's mask also collects what its glass lets through (the room
+                // behind a glass door): those points take neither its class nor its id.
+                if image.pixel_index.is_some() {
+                    let through = see_through_points(
+                        &objects.observations,
+                        SEE_THROUGH_EPS,
+                        SEE_THROUGH_MIN_POINTS,
+                    );
+                    let behind = |o: &Observation| through.binary_search(&o.point).is_ok();
+                    objects.observations.retain(|o| !behind(o));
+                    classes.observations.retain(|o| !behind(o));
+                }
+                instance_maps.push((objects, image.confidence));
             }
+            class_maps.push((classes, image.confidence));
             Ok(())
         })?;
         timings.mapping_secs.push(secs);

@@ -405,3 +405,62 @@ fn masks_on_a_panorama_label_exactly_the_points_behind_their_pixels() {
         .count();
     assert_eq!(outside, 0, "points of the other station took labels");
 }
+
+#[test]
+fn propagated_objects_keep_their_own_points_and_lose_what_their_glass_shows() {
+    // Truth masks with instances on every synthesized image of seed 29: doors, boards and
+    // signs reach IoU 0.993–1.000 (seed 001: mIoU 0.83). Without the see-through removal
+    // the glass door's mask labels the corridor behind it: door IoU 0.90, and the
+    // exterior seen through the windows takes the glass class (glass IoU 0.13, now 0.84).
+    let dir = Scratch::new("scan-objects");
+    let (demo, panoramas) = scan_and_panoramas(&dir, 29);
+    let (labels, report) = (dir.path("labels.ply"), dir.path("evaluation.json"));
+    let masks = demo.join("gt/masks");
+    let run = ashlar_on(
+        "propagate",
+        &panoramas,
+        &[
+            "--masks",
+            masks.to_str().unwrap(),
+            "--out",
+            labels.to_str().unwrap(),
+        ],
+    );
+    assert!(run.status.success(), "{}", stderr(&run));
+    let truth = demo.join("gt/cloud_labels.ply");
+    let classes = demo.join("classes.json");
+    let run = ashlar(&[
+        "evaluate",
+        labels.to_str().unwrap(),
+        "--truth",
+        truth.to_str().unwrap(),
+        "--classes",
+        classes.to_str().unwrap(),
+        "--json",
+        report.to_str().unwrap(),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let e = json(&report);
+    let iou = |name: &str| {
+        e["classes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["name"] == name)
+            .and_then(|c| c["iou"].as_f64())
+            .unwrap_or_else(|| panic!("{name} in {e}"))
+    };
+    for (name, least) in [
+        ("door", 0.97),
+        ("board", 0.98),
+        ("sign", 0.98),
+        ("glass", 0.6),
+    ] {
+        assert!(iou(name) >= least, "{name}: {}", iou(name));
+    }
+    assert_eq!(
+        e["objects"]["recall"], 1.0,
+        "every object at IoU 0.5: {}",
+        e["objects"]
+    );
+}

@@ -70,14 +70,21 @@ pub struct GlassParams {
     pub skeleton: SkeletonParams,
 }
 
+impl GlassParams {
+    /// The default [`Self::depth_eps_fraction`], shared with propagation's see-through test.
+    pub const DEFAULT_DEPTH_EPS: f64 = 0.02;
+    /// The default [`Self::min_points`].
+    pub const DEFAULT_MIN_POINTS: usize = 5;
+}
+
 impl Default for GlassParams {
     fn default() -> Self {
         Self {
             band_fraction: 0.05,
             min_band_px: 2.0,
             segments: 8,
-            depth_eps_fraction: 0.02,
-            min_points: 5,
+            depth_eps_fraction: Self::DEFAULT_DEPTH_EPS,
+            min_points: Self::DEFAULT_MIN_POINTS,
             plane_tolerance_fraction: 0.005,
             skeleton: SkeletonParams::default(),
         }
