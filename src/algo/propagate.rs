@@ -288,16 +288,40 @@ pub enum PropagateError {
     /// Growing rejected its input.
     #[error("region growing: {0}")]
     Growing(String),
+    /// Cancelled while the images were mapped: no label changed.
+    #[error("cancelled while mapping image {done} of {total}; no label changed")]
+    Cancelled {
+        /// Images mapped before the cancel.
+        done: usize,
+        /// Images to map.
+        total: usize,
+    },
 }
 
-/// Labels `cloud` from the masked images and grows the labels; `progress` sees every
-/// growth wave and may cancel (the labels of the finished waves are kept).
+/// Where a propagation is, for progress bars and cancelling.
+#[derive(Clone, Copy, Debug)]
+pub enum PropagateProgress<'a> {
+    /// `done` of `total` images mapped (reported before each image and after the last).
+    Mapping {
+        /// Images mapped so far.
+        done: usize,
+        /// Images to map.
+        total: usize,
+    },
+    /// A growth wave finished.
+    Wave(&'a WaveProgress<'a>),
+}
+
+/// Labels `cloud` from the masked images and grows the labels. `progress` sees the mapping
+/// of every image and every growth wave, and may cancel: during mapping no label changes
+/// ([`PropagateError::Cancelled`]); during growth the labels of the finished waves are
+/// kept.
 pub fn propagate(
     cloud: &mut PointCloud,
     images: &[MaskedImage<'_>],
     label_set: &LabelSet,
     params: &PropagateParams,
-    progress: impl FnMut(&WaveProgress) -> ControlFlow<()>,
+    progress: impl FnMut(PropagateProgress<'_>) -> ControlFlow<()>,
 ) -> Result<PropagateReport, PropagateError> {
     let mut index_secs = 0.0;
     // While propagation runs, the index holds the only copy of the positions (in slot
@@ -376,7 +400,7 @@ fn propagate_indexed(
     images: &[MaskedImage<'_>],
     label_set: &LabelSet,
     params: &PropagateParams,
-    progress: impl FnMut(&WaveProgress) -> ControlFlow<()>,
+    mut progress: impl FnMut(PropagateProgress<'_>) -> ControlFlow<()>,
 ) -> Result<(PropagateReport, Option<Vec<PackedNormal>>), PropagateError> {
     let mut timings = PropagateTimings::default();
     // Mapping and growth read the normals in the index's slot order, packed (6 B/point,
@@ -463,6 +487,7 @@ fn propagate_indexed(
         params,
         [&mut background, &mut instance_background],
         &mut timings,
+        &mut progress,
     )?;
 
     let depth_grid_bytes = (class_maps.iter().chain(&instance_maps))
@@ -499,7 +524,9 @@ fn propagate_indexed(
             growing.colour = ColourRule::Threshold;
         }
         let result = stage(&mut timings.growing_secs, || {
-            grow_regions(index, &input, &mut cloud.labels, &growing, progress)
+            grow_regions(index, &input, &mut cloud.labels, &growing, |wave| {
+                progress(PropagateProgress::Wave(wave))
+            })
         })
         .map_err(|e| PropagateError::Growing(e.to_string()))?;
         if result.colourless {
@@ -609,6 +636,7 @@ fn map_images(
     params: &PropagateParams,
     [background, instance_background]: [&mut BackgroundVotes; 2],
     timings: &mut PropagateTimings,
+    progress: &mut dyn FnMut(PropagateProgress<'_>) -> ControlFlow<()>,
 ) -> Result<(ImageMaps, ImageMaps), PropagateError> {
     // Mapping walks the points in the index's Morton order (see `projection`).
     let bounds = CullBounds::of(index.sorted_positions());
@@ -659,7 +687,11 @@ fn map_images(
     };
     let mut class_maps = Vec::with_capacity(images.len());
     let mut instance_maps = Vec::new();
+    let total = images.len();
     for (i, image) in images.iter().enumerate() {
+        if progress(PropagateProgress::Mapping { done: i, total }).is_break() {
+            return Err(PropagateError::Cancelled { done: i, total });
+        }
         let mut secs = 0.0;
         stage(&mut secs, || -> Result<(), PropagateError> {
             let against = (!image.partial).then_some(BackgroundInput {
@@ -695,6 +727,9 @@ fn map_images(
         })?;
         timings.mapping_secs.push(secs);
     }
+    if progress(PropagateProgress::Mapping { done: total, total }).is_break() {
+        return Err(PropagateError::Cancelled { done: total, total });
+    }
     Ok((class_maps, instance_maps))
 }
 
@@ -729,6 +764,57 @@ mod tests {
             translation: -origin,
         };
         (cloud, pinhole((500, 500), 1000.0, [250.0, 250.0], pose))
+    }
+
+    /// Progress reports every image before it is mapped and once after the last, then the
+    /// waves; a cancel while mapping changes no label and gives the cloud back whole.
+    #[test]
+    fn mapping_reports_each_image_and_a_cancel_there_changes_nothing() {
+        let (mut cloud, camera) = wall();
+        let before = cloud.clone();
+        let mask = LabelImage {
+            width: 500,
+            height: 500,
+            values: (0..500 * 500)
+                .map(|i| if i % 500 < 250 { 2 } else { 0 })
+                .collect(),
+        };
+        let image = MaskedImage {
+            camera: &camera,
+            classes: &mask,
+            instances: None,
+            confidence: 1.0,
+            partial: true,
+            pixel_index: None,
+        };
+        let labels = LabelSet::heritage_default();
+        let params = PropagateParams::default();
+        let mut seen = Vec::new();
+        propagate(&mut cloud, &[image, image], &labels, &params, |p| {
+            seen.push(match p {
+                PropagateProgress::Mapping { done, total } => format!("map {done}/{total}"),
+                PropagateProgress::Wave(w) => format!("wave {}", w.wave),
+            });
+            ControlFlow::Continue(())
+        })
+        .unwrap();
+        assert_eq!(seen[..3], ["map 0/2", "map 1/2", "map 2/2"]);
+        assert!(
+            seen.len() > 3 && seen[3..].iter().all(|s| s.starts_with("wave")),
+            "{seen:?}"
+        );
+
+        let mut cloud = before.clone();
+        let result = propagate(&mut cloud, &[image, image], &labels, &params, |p| match p {
+            PropagateProgress::Mapping { done: 1, .. } => ControlFlow::Break(()),
+            _ => ControlFlow::Continue(()),
+        });
+        assert!(
+            matches!(result, Err(PropagateError::Cancelled { done: 1, total: 2 })),
+            "{result:?}"
+        );
+        assert_eq!(cloud.labels, before.labels);
+        assert_eq!(cloud.positions, before.positions);
     }
 
     /// The index borrows the positions and colours while propagating: they come back bit

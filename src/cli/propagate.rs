@@ -11,7 +11,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 use super::SceneArgs;
 use crate::algo::growing::NormalReference;
 use crate::algo::outliers::OutlierParams;
-use crate::algo::propagate::{Criteria, MaskedImage, PropagateParams, PropagateReport, propagate};
+use crate::algo::propagate::{
+    Criteria, MaskedImage, PropagateParams, PropagateProgress, PropagateReport, propagate,
+};
 use crate::algo::summary::PropagationSummary;
 use crate::export::write_split_classes;
 use crate::io::masks::{ImageMasks, read_mask_dir};
@@ -153,12 +155,18 @@ pub fn run(args: &PropagateArgs) -> anyhow::Result<()> {
         params.growing.radius_m() * 1e3
     );
     let bar = ProgressBar::new_spinner().with_style(
-        ProgressStyle::with_template("{spinner} growing: {msg}")
+        ProgressStyle::with_template("{spinner} {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_spinner()),
     );
-    let report = propagate(&mut cloud, &images, &labels, &params, |wave| {
-        let added: usize = wave.added.len();
-        bar.set_message(format!("wave {}, +{added} points", wave.wave));
+    let report = propagate(&mut cloud, &images, &labels, &params, |progress| {
+        bar.set_message(match progress {
+            PropagateProgress::Mapping { done, total } => {
+                format!("mapping the masks: image {done} of {total}")
+            }
+            PropagateProgress::Wave(wave) => {
+                format!("growing: wave {}, +{} points", wave.wave, wave.added.len())
+            }
+        });
         bar.tick();
         ControlFlow::Continue(())
     })?;

@@ -71,6 +71,8 @@ pub struct PropagatePanel {
     pub controls: GrowthControls,
     /// The running job.
     pub job: Option<PropagationJob>,
+    /// Photos mapped and to map, while the masks are mapped.
+    pub mapping: Option<(usize, usize)>,
     /// The last wave seen.
     pub wave: usize,
     /// Class counts after the last wave.
@@ -90,7 +92,7 @@ pub enum PanelAction {
     Run,
     /// Pause or resume.
     TogglePause,
-    /// Stop after this wave.
+    /// Stop after this photo (mapping) or wave (growth).
     Cancel,
 }
 
@@ -148,7 +150,12 @@ impl PropagatePanel {
                 }
             }
         });
-        if self.job.is_some() {
+        if let (Some(_), Some((done, total))) = (&self.job, self.mapping) {
+            ui.add(
+                egui::ProgressBar::new(done as f32 / total.max(1) as f32)
+                    .text(format!("mapping the masks: photo {done} of {total}")),
+            );
+        } else if self.job.is_some() {
             ui.label(format!("growing: wave {}", self.wave));
             for (class, count) in &self.counts {
                 let name = labels.get(*class).map_or("?", |c| c.name.as_str());

@@ -13,7 +13,7 @@ use std::sync::mpsc::{Receiver, channel};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
-use crate::algo::propagate::{PropagateParams, PropagateReport, propagate};
+use crate::algo::propagate::{PropagateParams, PropagateProgress, PropagateReport, propagate};
 use crate::io::pixel_index::read_scene_image_index;
 use crate::model::{PointLabels, Scene};
 
@@ -41,7 +41,8 @@ impl Control {
         self.paused.lock().is_ok_and(|p| *p)
     }
 
-    /// Stops the growth after the current wave (also ends a pause).
+    /// Stops the run after the photo being mapped or the wave being grown (also ends a
+    /// pause).
     pub fn cancel(&self) {
         self.cancel.store(true, Ordering::SeqCst);
         self.set_paused(false);
@@ -67,6 +68,13 @@ impl Control {
 
 /// What the worker reports.
 pub enum PropagationMessage {
+    /// `done` of `total` photos' masks mapped onto the cloud.
+    Mapping {
+        /// Photos mapped.
+        done: usize,
+        /// Photos to map.
+        total: usize,
+    },
     /// A growth wave finished.
     Wave {
         /// Wave number, from 1.
@@ -157,7 +165,14 @@ fn run(
         &images,
         &input.scene.labels,
         &input.params,
-        |wave| {
+        |progress| {
+            let wave = match progress {
+                PropagateProgress::Mapping { done, total } => {
+                    send(PropagationMessage::Mapping { done, total });
+                    return control.checkpoint();
+                }
+                PropagateProgress::Wave(wave) => wave,
+            };
             let changed = if wave.wave == 1 {
                 wave.labels
                     .class

@@ -21,6 +21,8 @@ pub struct Propagation {
 
 /// What a worker message did.
 enum Progress {
+    /// `done` of `total` photos' masks mapped.
+    Mapping(usize, usize),
     /// The preview's labels in this range changed.
     Wave(Option<Range<usize>>, usize),
     /// The run ended (its labels and report, or why it failed).
@@ -53,7 +55,7 @@ impl Propagation {
             }
             PanelAction::Cancel => {
                 job.control.cancel();
-                Some("cancelling after this wave…".into())
+                Some("cancelling after this photo or wave…".into())
             }
             PanelAction::Run => None,
         }
@@ -72,6 +74,7 @@ impl Propagation {
         self.preview = Some(seed);
         self.panel.job = Some(job);
         self.panel.wave = 0;
+        self.panel.mapping = None;
         self.panel.counts.clear();
         self.panel.error = None;
         self.panel.warnings.clear();
@@ -92,6 +95,10 @@ impl Propagation {
             }
         };
         Some(match message {
+            PropagationMessage::Mapping { done, total } => {
+                self.panel.mapping = Some((done, total));
+                Progress::Mapping(done, total)
+            }
             PropagationMessage::Wave {
                 wave,
                 changed,
@@ -110,6 +117,7 @@ impl Propagation {
                     }
                     span = (lo < hi).then_some(lo..hi);
                 }
+                self.panel.mapping = None;
                 self.panel.wave = wave;
                 self.panel.counts = class_counts;
                 Progress::Wave(span, wave)
@@ -169,6 +177,9 @@ impl Workspace {
         while let Some(progress) = self.propagation.next() {
             let all = 0..self.doc.point_labels.class.len();
             match progress {
+                Progress::Mapping(done, total) => {
+                    self.status = format!("mapping the masks: photo {done} of {total}");
+                }
                 Progress::Wave(span, wave) => {
                     if span.is_some() {
                         self.view3d.labels_changed(span);
