@@ -81,6 +81,14 @@ fn an_e57_scan_opens_as_the_panoramas_that_ashlar_panoramas_writes() {
             scene.images[k].key()
         );
     }
+    // A panorama wraps around in the photo view; a virtual view does not.
+    let mut harness = harness;
+    for (k, wraps) in [(1, false), (0, true)] {
+        support::select_photo(&mut harness, k);
+        harness.run_steps(3);
+        let ws = harness.state().workspace().unwrap();
+        assert_eq!(ws.photo_wraps(), wraps, "photo {k}");
+    }
 }
 
 #[test]

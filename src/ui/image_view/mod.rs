@@ -69,11 +69,14 @@ pub struct ImageView {
     drag_from: Option<[f32; 2]>,
     stroke: Vec<[f32; 2]>,
     lasso: Vec<[f64; 2]>,
+    /// The photo is a full equirectangular panorama: it wraps around horizontally.
+    pub wraps: bool,
 }
 
 impl Default for ImageView {
     fn default() -> Self {
         Self {
+            wraps: false,
             photo: None,
             overlay: None,
             size: Vec2::ZERO,
@@ -179,10 +182,27 @@ impl ImageView {
         {
             transform.pan(response.drag_delta());
         }
+        if self.wraps {
+            transform.wrap_center(self.size.x);
+        }
         let t = *transform;
+        // On a panorama a click lands on its column within the image; strokes, boxes and
+        // lassos keep the copy they were drawn on (the mask clips what leaves the image).
+        let (wraps, width) = (self.wraps, self.size.x);
         let to_image = |p: Pos2| {
             let q = t.to_image(rect, p);
             [q.x, q.y]
+        };
+        let to_column = |p: Pos2| {
+            let [x, y] = to_image(p);
+            [
+                if wraps {
+                    transform::wrap_x(x, width)
+                } else {
+                    x
+                },
+                y,
+            ]
         };
         let pointer = response.interact_pointer_pos().or(hover_screen);
         match decor.tools.tool {
@@ -190,12 +210,12 @@ impl ImageView {
                 if let Some(p) = pointer {
                     if response.clicked_by(PointerButton::Primary) {
                         events.push(ViewEvent::Click {
-                            at: to_image(p),
+                            at: to_column(p),
                             positive: true,
                         });
                     } else if response.clicked_by(PointerButton::Secondary) {
                         events.push(ViewEvent::Click {
-                            at: to_image(p),
+                            at: to_column(p),
                             positive: false,
                         });
                     }
@@ -248,13 +268,21 @@ impl ImageView {
         }
 
         let image_rect = t.image_rect(rect, self.size);
-        photo.paint(&painter, image_rect);
-        if let Some(overlay) = &self.overlay {
-            overlay.paint(&painter, image_rect);
+        let copies = if self.wraps {
+            t.panorama_copies(rect, self.size)
+        } else {
+            0..=0
+        };
+        for k in copies {
+            let shifted = image_rect.translate(Vec2::new(k as f32 * self.size.x * t.zoom, 0.0));
+            photo.paint(&painter, shifted);
+            if let Some(overlay) = &self.overlay {
+                overlay.paint(&painter, shifted);
+            }
         }
         self.paint_decor(&painter, &t, decor, hover_screen);
         let hover_pixel = hover_screen
-            .map(to_image)
+            .map(to_column)
             .filter(|[x, y]| *x >= 0.0 && *y >= 0.0 && *x < self.size.x && *y < self.size.y);
         (events, hover_pixel)
     }

@@ -55,11 +55,53 @@ impl ViewTransform {
     pub fn pan(&mut self, drag: Vec2) {
         self.center -= drag / self.zoom;
     }
+
+    /// Keeps the centre within one turn of a full panorama `width` pixels wide (the view
+    /// shows the same picture, the image repeated to either side).
+    pub fn wrap_center(&mut self, width: f32) {
+        if width > 0.0 {
+            self.center.x = self.center.x.rem_euclid(width);
+        }
+    }
+
+    /// The horizontal copies `k` (the image shifted by `k · width`) of a panorama that
+    /// `view` shows part of.
+    pub fn panorama_copies(&self, view: Rect, image_size: Vec2) -> std::ops::RangeInclusive<i32> {
+        let width = image_size.x.max(1.0);
+        let left = self.to_image(view, view.left_top()).x;
+        let right = self.to_image(view, view.right_bottom()).x;
+        (left / width).floor() as i32..=(right / width).floor() as i32
+    }
+}
+
+/// A panorama's column `x` brought into `[0, width)`.
+pub fn wrap_x(x: f32, width: f32) -> f32 {
+    if width > 0.0 { x.rem_euclid(width) } else { x }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_panorama_repeats_to_either_side_and_its_columns_wrap() {
+        // A 1000 × 500 panorama at zoom 1 in a 600-wide view centred on column 100: the
+        // view spans columns −200 … 400, so the copy to the left shows too.
+        let view = Rect::from_min_size(Pos2::ZERO, Vec2::new(600.0, 300.0));
+        let mut t = ViewTransform {
+            zoom: 1.0,
+            center: Pos2::new(100.0, 250.0),
+        };
+        let size = Vec2::new(1000.0, 500.0);
+        assert_eq!(t.panorama_copies(view, size), -1..=0);
+        assert_eq!(wrap_x(-200.0, 1000.0), 800.0);
+        assert_eq!(wrap_x(1000.0, 1000.0), 0.0);
+        // Panning past the seam keeps the centre within one turn.
+        t.pan(Vec2::new(300.0, 0.0));
+        t.wrap_center(1000.0);
+        assert_eq!(t.center.x, 800.0);
+        assert_eq!(t.panorama_copies(view, size), 0..=1);
+    }
 
     #[test]
     fn fit_round_trip_and_zoom_keeps_the_cursor_point() {

@@ -254,6 +254,11 @@ impl Workspace {
         self.photo.view.photo_tiles()
     }
 
+    /// Whether the photo on screen wraps around horizontally (a full panorama).
+    pub fn photo_wraps(&self) -> bool {
+        self.photo.view.wraps
+    }
+
     /// Shows photo `index` (drops a mask in progress on another photo).
     pub fn select_image(&mut self, ctx: &egui::Context, index: usize) {
         if index >= self.scene.images.len() {

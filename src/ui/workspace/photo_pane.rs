@@ -130,6 +130,7 @@ impl PhotoPane {
         self.prefetch_neighbours(scene, index);
         if let (Ok(pixels), Some(image)) = (&pixels, scene.images.get(index)) {
             self.view.set_photo(ctx, &image.name, pixels);
+            self.view.wraps = image.camera.model.is_panorama();
         }
         self.pixel_map = None;
         let wake = ctx.clone();
