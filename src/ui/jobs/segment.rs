@@ -1,9 +1,10 @@
 //! The segmentation worker: prompts go to a background thread so the UI never waits for
 //! the segmenter (the weight-free one takes ~100 ms per prompt, SAM's encoder seconds).
 //!
-//! With SAM, selecting a photo sends [`SegmentRequest::Prepare`]; the worker runs the image
-//! encoder and answers [`SegmentReply::Prepared`], and the UI shows "preparing image"
-//! until then. Prompts queued behind a newer prompt are skipped: only the latest one of a
+//! The worker first loads its backend (SAM's ONNX models take seconds) and answers
+//! [`SegmentReply::Ready`]; requests sent meanwhile wait in its queue. With SAM, selecting
+//! a photo sends [`SegmentRequest::Prepare`]; the worker runs the image encoder and
+//! answers [`SegmentReply::Prepared`], and the UI shows "preparing image" until then. Prompts queued behind a newer prompt are skipped: only the latest one of a
 //! burst of clicks is segmented.
 
 use std::sync::Arc;
@@ -113,6 +114,13 @@ pub enum SegmentRequest {
 
 /// What the worker answers.
 pub enum SegmentReply {
+    /// The backend is loaded: its name, and why SAM is not used if it was asked for.
+    Ready {
+        /// The backend's name.
+        backend: &'static str,
+        /// The warning, if any.
+        warning: Option<String>,
+    },
     /// The image is ready (or failed to prepare: the message says why).
     Prepared {
         /// Scene image index.
@@ -133,23 +141,38 @@ pub enum SegmentReply {
 pub struct SegmentWorker {
     requests: Sender<SegmentRequest>,
     replies: Receiver<SegmentReply>,
-    /// The backend's name.
-    pub backend: &'static str,
 }
 
 impl SegmentWorker {
     /// Starts the worker thread around `backend`; `wake` is called after every reply (the
     /// UI passes `request_repaint`).
     pub fn spawn(
-        mut backend: Box<dyn PromptBackend>,
+        backend: Box<dyn PromptBackend>,
+        wake: impl Fn() + Send + 'static,
+    ) -> std::io::Result<Self> {
+        Self::spawn_loading(move || (backend, None), wake)
+    }
+
+    /// Starts the worker thread, which first runs `load` (e.g. [`default_backend`], which
+    /// reads SAM's models) and answers [`SegmentReply::Ready`].
+    pub fn spawn_loading(
+        load: impl FnOnce() -> (Box<dyn PromptBackend>, Option<String>) + Send + 'static,
         wake: impl Fn() + Send + 'static,
     ) -> std::io::Result<Self> {
         let (requests, inbox) = channel::<SegmentRequest>();
         let (outbox, replies) = channel();
-        let name = backend.name();
         std::thread::Builder::new()
             .name("ashlar-segment".into())
             .spawn(move || {
+                let (mut backend, warning) = load();
+                let ready = SegmentReply::Ready {
+                    backend: backend.name(),
+                    warning,
+                };
+                if outbox.send(ready).is_err() {
+                    return;
+                }
+                wake();
                 while let Ok(mut request) = inbox.recv() {
                     // Skip requests superseded by newer ones of the same kind already queued
                     // (a newer prompt; the photo paged to after this one).
@@ -177,11 +200,7 @@ impl SegmentWorker {
                     wake();
                 }
             })?;
-        Ok(Self {
-            requests,
-            replies,
-            backend: name,
-        })
+        Ok(Self { requests, replies })
     }
 
     /// Queues a request (ignored if the worker is gone).
@@ -232,6 +251,10 @@ mod tests {
         let worker =
             SegmentWorker::spawn(Box::new(ClassicBackend(ClassicSegmenter::default())), || {})
                 .unwrap();
+        let Ok(SegmentReply::Ready { backend, warning }) = worker.replies.recv() else {
+            panic!("the worker says first which backend it loaded");
+        };
+        assert_eq!((backend, warning), ("weight-free", None));
         worker.send(SegmentRequest::Segment {
             id: 7,
             pixels: Arc::new(image),
@@ -247,5 +270,47 @@ mod tests {
             (40..80).contains(&x) && (25..65).contains(&y)
         });
         assert!(best.iou(&square) > 0.9, "IoU {}", best.iou(&square));
+    }
+
+    #[test]
+    fn the_backend_loads_on_the_worker_while_requests_wait() {
+        // The loader blocks until released: spawning returns at once (the UI thread never
+        // waits for SAM's models), a request sent meanwhile waits, and the first reply
+        // names the loaded backend with its warning.
+        let (release, gate) = channel::<()>();
+        let worker = SegmentWorker::spawn_loading(
+            move || {
+                gate.recv().unwrap();
+                let backend: Box<dyn PromptBackend> =
+                    Box::new(ClassicBackend(ClassicSegmenter::default()));
+                (backend, Some("SAM unavailable".to_owned()))
+            },
+            || {},
+        )
+        .unwrap();
+        let image = Arc::new(RgbImage::from_pixel(40, 30, Rgb([200, 200, 200])));
+        worker.send(SegmentRequest::Prepare {
+            image: 3,
+            pixels: image,
+        });
+        assert!(
+            worker.poll().is_empty(),
+            "nothing answers before the backend is loaded"
+        );
+        release.send(()).unwrap();
+        let Ok(SegmentReply::Ready { backend, warning }) = worker.replies.recv() else {
+            panic!("Ready comes first");
+        };
+        assert_eq!(
+            (backend, warning.as_deref()),
+            ("weight-free", Some("SAM unavailable"))
+        );
+        let Ok(SegmentReply::Prepared {
+            image: 3,
+            error: None,
+        }) = worker.replies.recv()
+        else {
+            panic!("then the queued request");
+        };
     }
 }

@@ -95,8 +95,9 @@ impl Workspace {
         let names = scene.images.iter().map(|i| i.key().to_owned());
         let photo = PhotoPane::new(names, thumbnails, spacing);
         let wake = ctx.clone();
-        let (segmentation, warning) = Segmentation::start(move || wake.request_repaint());
-        let status = warning.unwrap_or_else(|| {
+        // The segmenter loads on its worker; a SAM warning arrives as a status update.
+        let segmentation = Segmentation::start(move || wake.request_repaint());
+        let status = {
             let left_out = match scene.notes.as_slice() {
                 [] => String::new(),
                 [note] => format!(" ({note})"),
@@ -108,7 +109,7 @@ impl Workspace {
                 scene.images.len(),
                 points
             )
-        });
+        };
         let project_path = project.as_ref().and_then(|p| p.path.clone());
         let recovered = project.as_ref().and_then(|p| p.recovered.clone());
         let mut doc = Document::new(scene.images.len(), points);

@@ -20,6 +20,8 @@ pub struct Segmentation {
     /// The mask in progress, if any.
     pub prompt: Option<PromptSession>,
     worker: Option<SegmentWorker>,
+    /// The loaded segmenter's name (`None` while the worker loads it).
+    backend: Option<&'static str>,
     /// The photo the segmenter is ready for (SAM encodes each photo once first).
     pub prepared: Option<usize>,
 }
@@ -33,24 +35,27 @@ pub enum Update {
 }
 
 impl Segmentation {
-    /// Starts the segmenter worker (`wake` repaints the UI when it answers); the warning
-    /// when SAM could not be set up.
-    pub fn start(wake: impl Fn() + Send + 'static) -> (Self, Option<String>) {
-        let (backend, warning) = default_backend();
-        let worker = SegmentWorker::spawn(backend, wake).ok();
-        let state = Self {
+    /// Starts the segmenter worker, which loads the segmenter off the UI thread (`wake`
+    /// repaints the UI when it answers; a warning that SAM could not be set up comes as
+    /// a status update).
+    pub fn start(wake: impl Fn() + Send + 'static) -> Self {
+        Self {
             tools: ToolSettings::default(),
             active_class: class_id::LICHEN,
             prompt: None,
-            worker,
+            worker: SegmentWorker::spawn_loading(default_backend, wake).ok(),
+            backend: None,
             prepared: None,
-        };
-        (state, warning)
+        }
     }
 
     /// The segmenter's name for the status bar.
     pub fn backend(&self) -> &'static str {
-        self.worker.as_ref().map_or("none", |w| w.backend)
+        match (&self.worker, self.backend) {
+            (None, _) => "none",
+            (Some(_), None) => "loading…",
+            (Some(_), Some(name)) => name,
+        }
     }
 
     /// Whether a prompt waits for its mask.
@@ -67,7 +72,12 @@ impl Segmentation {
         let Some(pixels) = pixels else {
             return;
         };
-        match self.worker.as_ref().filter(|w| w.backend == "SAM") {
+        // Until the backend is loaded it may be SAM: the worker prepares once it is.
+        match self
+            .worker
+            .as_ref()
+            .filter(|_| self.backend.is_none_or(|b| b == "SAM"))
+        {
             Some(worker) => {
                 self.prepared = None;
                 worker.send(SegmentRequest::Prepare {
@@ -122,6 +132,10 @@ impl Segmentation {
         let mut updates = Vec::new();
         for reply in replies {
             match reply {
+                SegmentReply::Ready { backend, warning } => {
+                    self.backend = Some(backend);
+                    updates.extend(warning.map(Update::Status));
+                }
                 SegmentReply::Prepared { image, error } => {
                     if let Some(e) = error {
                         updates.push(Update::Status(format!(
