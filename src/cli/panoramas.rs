@@ -12,6 +12,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use super::SceneArgs;
 use super::demo::parse_size;
 use crate::export::panorama_scene::{PanoramaOptions, write_panorama_scene};
+use crate::model::{Pose, ScanStation};
 
 /// Arguments of `ashlar panoramas`.
 #[derive(Debug, clap::Args)]
@@ -37,6 +38,26 @@ pub struct PanoramasArgs {
     /// Empty pixels within this many pixels of a point show it.
     #[arg(long, value_name = "PX", default_value_t = PanoramaOptions::default().fill_px)]
     pub fill: u32,
+    /// The scanner's optic centre X,Y,Z, for a cloud that is one scan but does not record
+    /// where it was taken (PLY, LAS): the scene's z axis is taken as up.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_point)]
+    pub station: Option<[f64; 3]>,
+}
+
+/// Parses `X,Y,Z`.
+fn parse_point(text: &str) -> Result<[f64; 3], String> {
+    let values: Vec<f64> = text
+        .split(',')
+        .map(|v| {
+            v.trim()
+                .parse::<f64>()
+                .map_err(|e| format!("bad coordinate '{v}': {e}"))
+        })
+        .collect::<Result<_, _>>()?;
+    match values[..] {
+        [x, y, z] if values.iter().all(|v| v.is_finite()) => Ok([x, y, z]),
+        _ => Err(format!("expected X,Y,Z, got '{text}'")),
+    }
 }
 
 /// Runs `ashlar panoramas`.
@@ -52,7 +73,25 @@ pub fn run(args: &PanoramasArgs) -> anyhow::Result<()> {
     if !(1.0..179.0).contains(&args.fov) {
         bail!("--fov must be between 1 and 179 degrees");
     }
-    let scene = args.scene.load()?;
+    let mut scene = args.scene.load()?;
+    if let Some(centre) = args.station {
+        if !scene.stations.is_empty() {
+            bail!(
+                "{}: the scans record their stations; --station is for a cloud that does not",
+                args.scene.scene.display()
+            );
+        }
+        let points = scene.cloud.as_ref().map_or(0, |c| c.len());
+        scene.stations.push(ScanStation {
+            name: "station".into(),
+            scanner_from_world: Pose {
+                rotation: nalgebra::Matrix3::identity(),
+                translation: -nalgebra::Vector3::from(centre),
+            },
+            points: 0..points,
+            grid: None,
+        });
+    }
     let bar = ProgressBar::new(1);
     bar.set_style(
         ProgressStyle::with_template("synthesizing [{bar:40}] {pos}/{len} {elapsed}")
@@ -80,4 +119,17 @@ pub fn run(args: &PanoramasArgs) -> anyhow::Result<()> {
         start.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_station_parses_and_bad_ones_are_named() {
+        assert_eq!(parse_point("1, -2.5,3e1"), Ok([1.0, -2.5, 30.0]));
+        assert!(parse_point("1,2").unwrap_err().contains("X,Y,Z"));
+        assert!(parse_point("1,a,3").unwrap_err().contains("'a'"));
+        assert!(parse_point("1,inf,3").is_err());
+    }
 }

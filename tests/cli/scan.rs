@@ -464,3 +464,107 @@ fn propagated_objects_keep_their_own_points_and_lose_what_their_glass_shows() {
         e["objects"]
     );
 }
+
+#[test]
+fn a_ply_scan_with_its_station_gives_the_panorama_of_the_e57() {
+    // One station's points written to PLY in its scanner frame: `--station 0,0,0` must
+    // give the panorama and index the E57 file gives (at the same size).
+    let dir = Scratch::new("scan-ply-station");
+    let demo = dir.path("scan");
+    let run = ashlar(&[
+        "demo",
+        "--scan",
+        "--headless",
+        "--points",
+        "150000",
+        "--seed",
+        "3",
+        "--out",
+        demo.to_str().unwrap(),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let e57 = demo.join("station_01.e57");
+    let scene = load_scene(&e57, &SceneOverrides::default()).unwrap();
+    let station = &scene.stations[0];
+    let cloud = scene.cloud.as_ref().unwrap();
+    let local: Vec<[f64; 3]> = (0..cloud.len())
+        .map(|i| {
+            station
+                .scanner_from_world
+                .transform_point(&cloud.world_position(i))
+                .into()
+        })
+        .collect();
+    let mut scan = ashlar::model::PointCloud::from_world_positions(&local);
+    scan.colors.clone_from(&cloud.colors);
+    let ply = dir.path("station_01.ply");
+    let options = ashlar::io::ply::PlyWriteOptions {
+        positions: ashlar::io::ply::PositionType::Double,
+        ..Default::default()
+    };
+    ashlar::io::ply::write_point_cloud(&ply, &scan, &options).unwrap();
+    let grid = station.grid.unwrap();
+    let size = format!("{}x{}", grid.columns, grid.columns / 2);
+    let (a, b) = (dir.path("from-e57"), dir.path("from-ply"));
+    let run = ashlar_on(
+        "panoramas",
+        &e57,
+        &[
+            "--out",
+            a.to_str().unwrap(),
+            "--views",
+            "0",
+            "--size",
+            &size,
+        ],
+    );
+    assert!(run.status.success(), "{}", stderr(&run));
+    let run = ashlar(&[
+        "panoramas",
+        "--cloud",
+        ply.to_str().unwrap(),
+        dir.path("").to_str().unwrap(),
+        "--station",
+        "0,0,0",
+        "--out",
+        b.to_str().unwrap(),
+        "--views",
+        "0",
+        "--size",
+        &size,
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let (ia, ib) = (
+        read_pixel_index(&a.join("index/station_01.pxi")).unwrap(),
+        read_pixel_index(&b.join("index/station.pxi")).unwrap(),
+    );
+    assert_eq!(ia.point_pixel.len(), ib.point_pixel.len());
+    let same = ia
+        .point_pixel
+        .iter()
+        .zip(&ib.point_pixel)
+        .filter(|(x, y)| x == y)
+        .count();
+    // Points within rounding of a pixel edge may fall either side.
+    assert!(
+        same * 1000 >= 999 * ia.point_pixel.len(),
+        "{same} of {}",
+        ia.point_pixel.len()
+    );
+    // A scan that records its stations refuses one given by hand.
+    let run = ashlar_on(
+        "panoramas",
+        &e57,
+        &[
+            "--out",
+            dir.path("x").to_str().unwrap(),
+            "--station",
+            "1,2,3",
+        ],
+    );
+    assert!(
+        !run.status.success() && stderr(&run).contains("--station"),
+        "{}",
+        stderr(&run)
+    );
+}
