@@ -568,3 +568,89 @@ fn a_ply_scan_with_its_station_gives_the_panorama_of_the_e57() {
         stderr(&run)
     );
 }
+
+#[test]
+fn scan_commands_refuse_what_they_cannot_use_and_say_why() {
+    let dir = Scratch::new("scan-bad-input");
+    // A cloud without stations: no panoramas, and the message says what is missing.
+    let cloud = dir.write("cloud.ply", ascii_cloud(50));
+    let out = dir.path("pano");
+    let run = ashlar(&[
+        "panoramas",
+        cloud.parent().unwrap().to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!run.status.success());
+    assert!(
+        stderr(&run).contains("no scanner stations"),
+        "{}",
+        stderr(&run)
+    );
+    assert!(!out.exists(), "nothing half-written");
+    let run = ashlar(&[
+        "panoramas",
+        cloud.parent().unwrap().to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--fov",
+        "200",
+    ]);
+    assert!(
+        !run.status.success() && stderr(&run).contains("--fov"),
+        "{}",
+        stderr(&run)
+    );
+    // Glass on images without a pixel index: the demo's photos.
+    let demo = dir.path("demo");
+    let run = ashlar(&[
+        "demo",
+        "--headless",
+        "--points",
+        "20000",
+        "--images",
+        "2",
+        "--size",
+        "320x240",
+        "--out",
+        demo.to_str().unwrap(),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let masks = demo.join("gt/masks");
+    let table = dir.path("glass.csv");
+    let run = ashlar_on(
+        "glass",
+        &demo,
+        &[
+            "--masks",
+            masks.to_str().unwrap(),
+            "--out",
+            table.to_str().unwrap(),
+        ],
+    );
+    assert!(!run.status.success());
+    assert!(
+        stderr(&run).contains("pixel index") && stderr(&run).contains("ashlar panoramas"),
+        "{}",
+        stderr(&run)
+    );
+    assert!(!table.exists());
+    // An index damaged after the fact is named with its file.
+    let (scan, panoramas) = scan_and_panoramas(&dir, 17);
+    let index = panoramas.join("index/station_01.pxi");
+    let bytes = std::fs::read(&index).unwrap();
+    std::fs::write(&index, &bytes[..bytes.len() - 5]).unwrap();
+    let masks = scan.join("gt/masks");
+    let run = ashlar_on(
+        "glass",
+        &panoramas,
+        &[
+            "--masks",
+            masks.to_str().unwrap(),
+            "--out",
+            table.to_str().unwrap(),
+        ],
+    );
+    assert!(!run.status.success());
+    assert!(stderr(&run).contains("station_01.pxi"), "{}", stderr(&run));
+}
