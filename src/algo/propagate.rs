@@ -766,27 +766,37 @@ mod tests {
         (cloud, pinhole((500, 500), 1000.0, [250.0, 250.0], pose))
     }
 
+    /// A mask labelling the wall image's left half (x < 0 on the wall) as class 2.
+    fn left_half_class_2() -> LabelImage {
+        LabelImage {
+            width: 500,
+            height: 500,
+            values: (0..500 * 500)
+                .map(|i| if i % 500 < 250 { 2 } else { 0 })
+                .collect(),
+        }
+    }
+
+    /// `mask` on `camera` as a partial mask: its unlabeled half says nothing.
+    fn partial_image<'a>(camera: &'a Camera, mask: &'a LabelImage) -> MaskedImage<'a> {
+        MaskedImage {
+            camera,
+            classes: mask,
+            instances: None,
+            confidence: 1.0,
+            partial: true,
+            pixel_index: None,
+        }
+    }
+
     /// Progress reports every image before it is mapped and once after the last, then the
     /// waves; a cancel while mapping changes no label and gives the cloud back whole.
     #[test]
     fn mapping_reports_each_image_and_a_cancel_there_changes_nothing() {
         let (mut cloud, camera) = wall();
         let before = cloud.clone();
-        let mask = LabelImage {
-            width: 500,
-            height: 500,
-            values: (0..500 * 500)
-                .map(|i| if i % 500 < 250 { 2 } else { 0 })
-                .collect(),
-        };
-        let image = MaskedImage {
-            camera: &camera,
-            classes: &mask,
-            instances: None,
-            confidence: 1.0,
-            partial: true,
-            pixel_index: None,
-        };
+        let mask = left_half_class_2();
+        let image = partial_image(&camera, &mask);
         let labels = LabelSet::heritage_default();
         let params = PropagateParams::default();
         let mut seen = Vec::new();
@@ -824,23 +834,8 @@ mod tests {
         let (mut cloud, camera) = wall();
         let before = cloud.positions.clone();
         let colors_before = cloud.colors.clone();
-        // The mask labels the image's left half (x < 0 on the wall) as class 2.
-        let mask = LabelImage {
-            width: 500,
-            height: 500,
-            values: (0..500 * 500)
-                .map(|i| if i % 500 < 250 { 2 } else { 0 })
-                .collect(),
-        };
-        // A partial mask: its unlabeled half says nothing.
-        let image = MaskedImage {
-            camera: &camera,
-            classes: &mask,
-            instances: None,
-            confidence: 1.0,
-            partial: true,
-            pixel_index: None,
-        };
+        let mask = left_half_class_2();
+        let image = partial_image(&camera, &mask);
         let labels = LabelSet::heritage_default();
         let run = |cloud: &mut PointCloud, image| {
             propagate(

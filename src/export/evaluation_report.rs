@@ -95,24 +95,29 @@ pub fn evaluation_report_html(title: &str, evaluation: &Evaluation, labels: &Lab
 }
 
 fn summary_table(h: &mut String, rows: &[(&str, String)], figures: &ClassFigures) {
+    let mut all = vec![
+        ("mean IoU", format!("{:.3}", figures.miou)),
+        (
+            "overall accuracy",
+            format!("{:.3}", figures.overall_accuracy),
+        ),
+    ];
+    all.extend(rows.iter().cloned());
+    summary_rows(h, &all);
+    h.push_str("</table>\n");
+}
+
+/// The summary heading and the rows of its table (left open for the caller to close).
+fn summary_rows(h: &mut String, rows: &[(&str, String)]) {
     h.push_str("<h2>Summary</h2>\n<table id=\"summary\">\n");
-    let mut line = |name: &str, value: &str| {
+    for (name, value) in rows {
         let _ = writeln!(
             h,
             "<tr><td class=\"l\">{}</td><td>{}</td></tr>",
             escape(name),
             escape(value)
         );
-    };
-    line("mean IoU", &format!("{:.3}", figures.miou));
-    line(
-        "overall accuracy",
-        &format!("{:.3}", figures.overall_accuracy),
-    );
-    for (name, value) in rows {
-        line(name, value);
     }
-    h.push_str("</table>\n");
 }
 
 /// The colour of class `id` in `labels` (unlisted classes: grey).
@@ -209,15 +214,7 @@ fn damage_sections(h: &mut String, e: &DamageEvaluation) {
             stat(&m.localization_error, 3),
         ),
     ];
-    h.push_str("<h2>Summary</h2>\n<table id=\"summary\">\n");
-    for (name, value) in rows {
-        let _ = writeln!(
-            h,
-            "<tr><td class=\"l\">{}</td><td>{}</td></tr>",
-            escape(name),
-            escape(&value)
-        );
-    }
+    summary_rows(h, &rows);
     h.push_str("</table>\n<h2>Grade confusion</h2>\n<p>Rows: truth; columns: prediction; <i>no_object</i>: nothing matched.</p>\n");
     let labels: Vec<String> = e.grade.labels.iter().map(|l| (*l).to_owned()).collect();
     let counts: Vec<Vec<usize>> = e.grade.confusion.iter().map(|r| r.to_vec()).collect();
@@ -312,15 +309,7 @@ fn glass_sections(h: &mut String, e: &GlassEvaluation) {
             stat(&e.area_error_pct, 1, " %"),
         ),
     ];
-    h.push_str("<h2>Summary</h2>\n<table id=\"summary\">\n");
-    for (name, value) in rows {
-        let _ = writeln!(
-            h,
-            "<tr><td class=\"l\">{}</td><td>{}</td></tr>",
-            escape(name),
-            escape(&value)
-        );
-    }
+    summary_rows(h, &rows);
     h.push_str("</table>\n<h2>Pane areas</h2>\n<p>Upper bar: truth; lower bar: prediction (m², scaled to the largest).</p>\n");
     let largest = e
         .panes

@@ -93,6 +93,17 @@ pub mod class_id {
     pub const GLASS: u16 = 8;
 }
 
+/// One palette entry.
+fn class(id: u16, name: &str, color: [u8; 3], asprs_code: u8, is_object: bool) -> LabelClass {
+    LabelClass {
+        id,
+        name: name.to_owned(),
+        color,
+        asprs_code,
+        is_object,
+    }
+}
+
 /// Class ids of the building palette (seed 001's safety-related assets), used by the scan
 /// demo and its tests.
 pub mod building_class_id {
@@ -120,13 +131,6 @@ impl LabelSet {
     /// The building palette of scanner scenes (seed 001): structure, windows, doors,
     /// boards and signs.
     pub fn building_default() -> Self {
-        let class = |id, name: &str, color, asprs_code, is_object| LabelClass {
-            id,
-            name: name.to_owned(),
-            color,
-            asprs_code,
-            is_object,
-        };
         use building_class_id::*;
         Self {
             classes: vec![
@@ -147,13 +151,6 @@ impl LabelSet {
     /// The heritage palette: stone, the four anomaly classes of seed 002, cracks, merlons
     /// (seed 000) and glass (seed 001).
     pub fn heritage_default() -> Self {
-        let class = |id, name: &str, color, asprs_code, is_object| LabelClass {
-            id,
-            name: name.to_owned(),
-            color,
-            asprs_code,
-            is_object,
-        };
         use class_id::*;
         Self {
             classes: vec![

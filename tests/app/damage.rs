@@ -116,14 +116,7 @@ fn the_damage_tab_reviews_flies_to_objects_and_follows_the_reference() {
         |app| app.workspace().is_some(),
     );
 
-    harness.key_press(egui::Key::G);
-    harness.run_steps(2);
-    run_until(
-        &mut harness,
-        "propagation",
-        Duration::from_secs(300),
-        |app| app.workspace().is_some_and(|w| !w.propagation().running()),
-    );
+    support::propagate(&mut harness);
     run_review(&mut harness);
     let ws = harness.state().workspace().unwrap();
     assert_eq!(ws.damage().error, None);

@@ -119,14 +119,7 @@ fn a_panorama_scene_propagates_through_its_index() {
     run_until(&mut harness, "the import", Duration::from_secs(60), |app| {
         app.workspace().is_some_and(|w| !w.is_importing_masks())
     });
-    harness.key_press(egui::Key::G);
-    harness.run_steps(2);
-    run_until(
-        &mut harness,
-        "propagation",
-        Duration::from_secs(300),
-        |app| app.workspace().is_some_and(|w| !w.propagation().running()),
-    );
+    support::propagate(&mut harness);
     let ws = harness.state().workspace().unwrap();
     assert_eq!(ws.propagation().error, None);
 

@@ -75,6 +75,15 @@ pub fn run_until(
     harness.run_steps(4);
 }
 
+/// Presses G (Propagate) and steps until the run has finished.
+pub fn propagate(harness: &mut Harness<'static, AshlarApp>) {
+    harness.key_press(egui::Key::G);
+    harness.run_steps(2);
+    run_until(harness, "propagation", Duration::from_secs(300), |app| {
+        app.workspace().is_some_and(|w| !w.propagation().running())
+    });
+}
+
 /// Steps until the workspace's background save / export has finished.
 pub fn wait_for_writes(harness: &mut Harness<'static, AshlarApp>) {
     run_until(harness, "the write", Duration::from_secs(120), |app| {

@@ -39,6 +39,35 @@ fn json(path: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
+/// `ashlar SUB SCENE --masks MASKS --out OUT [extra…]`, which must succeed.
+fn run_with_masks(sub: &str, scene: &Path, masks: &Path, out: &Path, extra: &[&str]) {
+    let mut args = vec![
+        "--masks",
+        masks.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend(extra);
+    let run = ashlar_on(sub, scene, &args);
+    assert!(run.status.success(), "{}", stderr(&run));
+}
+
+/// `ashlar evaluate PREDICTION --truth TRUTH [extra…]`'s JSON, written to `report`.
+fn evaluation(prediction: &Path, truth: &Path, report: &Path, extra: &[&str]) -> Value {
+    let mut args = vec![
+        "evaluate",
+        prediction.to_str().unwrap(),
+        "--truth",
+        truth.to_str().unwrap(),
+        "--json",
+        report.to_str().unwrap(),
+    ];
+    args.extend(extra);
+    let run = ashlar(&args);
+    assert!(run.status.success(), "{}", stderr(&run));
+    json(report)
+}
+
 #[test]
 fn the_scan_demo_is_a_scene_of_two_structured_stations_with_aligned_truth() {
     let dir = Scratch::new("scan-demo");
@@ -232,28 +261,8 @@ fn glass_errors(dir: &Scratch, demo: &Path, panoramas: &Path, masks: &Path, tag:
         dir.path(&format!("glass-{tag}.csv")),
         dir.path(&format!("glass-{tag}.json")),
     );
-    let run = ashlar_on(
-        "glass",
-        panoramas,
-        &[
-            "--masks",
-            masks.to_str().unwrap(),
-            "--out",
-            table.to_str().unwrap(),
-        ],
-    );
-    assert!(run.status.success(), "{}", stderr(&run));
-    let truth = demo.join("gt/windows.csv");
-    let run = ashlar(&[
-        "evaluate",
-        table.to_str().unwrap(),
-        "--truth",
-        truth.to_str().unwrap(),
-        "--json",
-        report.to_str().unwrap(),
-    ]);
-    assert!(run.status.success(), "{}", stderr(&run));
-    json(&report)
+    run_with_masks("glass", panoramas, masks, &table, &[]);
+    evaluation(&table, &demo.join("gt/windows.csv"), &report, &[])
 }
 
 #[test]
@@ -292,20 +301,14 @@ fn a_glass_door_is_located_by_its_own_points_not_the_corridor_behind_it() {
     let dir = Scratch::new("scan-door");
     let (demo, panoramas) = scan_and_panoramas(&dir, 29);
     let (table, report) = (dir.path("glass.csv"), dir.path("glass.json"));
-    let masks = demo.join("gt/masks");
-    let run = ashlar_on(
+    let json_arg = report.to_str().unwrap();
+    run_with_masks(
         "glass",
         &panoramas,
-        &[
-            "--masks",
-            masks.to_str().unwrap(),
-            "--out",
-            table.to_str().unwrap(),
-            "--json",
-            report.to_str().unwrap(),
-        ],
+        &demo.join("gt/masks"),
+        &table,
+        &["--json", json_arg],
     );
-    assert!(run.status.success(), "{}", stderr(&run));
     let found = json(&report);
     let truth = std::fs::read_to_string(demo.join("gt/objects.csv")).unwrap();
     let mut doors = 0;
@@ -362,18 +365,7 @@ fn masks_on_a_panorama_label_exactly_the_points_behind_their_pixels() {
     )
     .unwrap();
     let out = dir.path("labels.ply");
-    let run = ashlar_on(
-        "propagate",
-        &panoramas,
-        &[
-            "--masks",
-            masks.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--no-grow",
-        ],
-    );
-    assert!(run.status.success(), "{}", stderr(&run));
+    run_with_masks("propagate", &panoramas, &masks, &out, &["--no-grow"]);
     let labels = LabelSet::building_default();
     let cloud = ashlar::io::read_point_cloud(&out, &labels).unwrap();
     let scene = load_scene(&panoramas, &SceneOverrides::default()).unwrap();
@@ -415,32 +407,21 @@ fn propagated_objects_keep_their_own_points_and_lose_what_their_glass_shows() {
     let dir = Scratch::new("scan-objects");
     let (demo, panoramas) = scan_and_panoramas(&dir, 29);
     let (labels, report) = (dir.path("labels.ply"), dir.path("evaluation.json"));
-    let masks = demo.join("gt/masks");
-    let run = ashlar_on(
+    run_with_masks(
         "propagate",
         &panoramas,
-        &[
-            "--masks",
-            masks.to_str().unwrap(),
-            "--out",
-            labels.to_str().unwrap(),
-        ],
+        &demo.join("gt/masks"),
+        &labels,
+        &[],
     );
-    assert!(run.status.success(), "{}", stderr(&run));
-    let truth = demo.join("gt/cloud_labels.ply");
     let classes = demo.join("classes.json");
-    let run = ashlar(&[
-        "evaluate",
-        labels.to_str().unwrap(),
-        "--truth",
-        truth.to_str().unwrap(),
-        "--classes",
-        classes.to_str().unwrap(),
-        "--json",
-        report.to_str().unwrap(),
-    ]);
-    assert!(run.status.success(), "{}", stderr(&run));
-    let e = json(&report);
+    let truth = demo.join("gt/cloud_labels.ply");
+    let e = evaluation(
+        &labels,
+        &truth,
+        &report,
+        &["--classes", classes.to_str().unwrap()],
+    );
     let iou = |name: &str| {
         e["classes"]
             .as_array()

@@ -22,16 +22,7 @@ pub fn map_points_through_index(
     params: &MappingParams<'_>,
     background: Option<BackgroundInput<'_>>,
 ) -> Result<MappingResult, MappingError> {
-    if mask.width == 0
-        || mask.height == 0
-        || mask.pixels.len() != mask.width as usize * mask.height as usize
-    {
-        return Err(MappingError::MaskSize {
-            width: mask.width,
-            height: mask.height,
-            len: mask.pixels.len(),
-        });
-    }
+    mask.check()?;
     if camera.width == 0 || camera.height == 0 {
         return Err(MappingError::EmptyCamera);
     }

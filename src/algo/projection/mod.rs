@@ -77,6 +77,23 @@ pub struct ClassMask<'a> {
     pub pixels: &'a [u16],
 }
 
+impl ClassMask<'_> {
+    /// Refuses an empty mask or one whose buffer does not match its size.
+    fn check(&self) -> Result<(), MappingError> {
+        if self.width == 0
+            || self.height == 0
+            || self.pixels.len() != self.width as usize * self.height as usize
+        {
+            return Err(MappingError::MaskSize {
+                width: self.width,
+                height: self.height,
+                len: self.pixels.len(),
+            });
+        }
+        Ok(())
+    }
+}
+
 /// The distance between neighbouring points that sizes each point's footprint.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Spacing<'a> {
@@ -277,16 +294,7 @@ pub fn map_points(
     params: &MappingParams<'_>,
     background: Option<BackgroundInput<'_>>,
 ) -> Result<MappingResult, MappingError> {
-    if mask.width == 0
-        || mask.height == 0
-        || mask.pixels.len() != mask.width as usize * mask.height as usize
-    {
-        return Err(MappingError::MaskSize {
-            width: mask.width,
-            height: mask.height,
-            len: mask.pixels.len(),
-        });
-    }
+    mask.check()?;
     let visibility = ImageVisibility::new(points, camera, params)?;
     let labeller = MaskReader::new(mask, camera, params.border_erosion_px);
     let focal_px = visibility.view.focal_px;
