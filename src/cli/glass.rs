@@ -93,6 +93,7 @@ pub fn run(args: &GlassArgs) -> anyhow::Result<()> {
     let mut panes = Vec::new();
     let mut objects: BTreeMap<u32, ObjectVotes> = BTreeMap::new();
     let mut indexed = 0;
+    let mut windows_seen = std::collections::BTreeSet::new();
     for masks in &folder.masks {
         let image = &scene.images[masks.image];
         let Some(classes) = masks.classes.as_ref() else {
@@ -108,6 +109,7 @@ pub fn run(args: &GlassArgs) -> anyhow::Result<()> {
         indexed += 1;
         let up = camera_up(&image.camera);
         for (instance, mask) in windows(classes, masks.instances.as_ref(), glass) {
+            windows_seen.insert(instance);
             let view = WindowView {
                 instance,
                 mask: &mask,
@@ -135,6 +137,15 @@ pub fn run(args: &GlassArgs) -> anyhow::Result<()> {
     }
     let mut panes = merge_panes(panes);
     panes.sort_by_key(|p| p.object_id);
+    for id in windows_seen
+        .iter()
+        .filter(|id| !panes.iter().any(|p| p.object_id == **id))
+    {
+        eprintln!(
+            "warning: window {id}: no pane (too few frame points in its band, or its mask \
+             touches the image's border in every image)"
+        );
+    }
     let objects = object_points(objects, cloud);
     write_glass_csv(&args.out, &panes)?;
     if let Some(path) = &args.json {

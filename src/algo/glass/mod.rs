@@ -11,9 +11,8 @@
 //! hull, whose area is the pane's ([`pane`]). The seed fits that plane by PCA of the
 //! skeleton; here its normal is the frame points' dominant plane (RANSAC), because the
 //! nearest depth cluster also holds the window reveals (perpendicular to the pane; they
-//! join the frame in depth) and PCA tilts towards them: on the scan demo's seeds 1, 3, 7
-//! and 11 it made the worst angle error 7.2° with exact masks and 3.3° with masks dilated
-//! by 3 px, the dominant plane 6.4° and 1.8°.
+//! join the frame in depth) and PCA tilts towards them (by up to 7° on the scan demo with
+//! exact masks; `BENCHMARKS.md` has the dominant plane's errors).
 //!
 //! Scale: the band is a fixed share of the mask's size in pixels, depth clusters are a
 //! share of the depth apart, and the skeleton radius follows the frame points' extent and
