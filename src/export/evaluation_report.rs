@@ -310,7 +310,7 @@ fn glass_sections(h: &mut String, e: &GlassEvaluation) {
         ),
     ];
     summary_rows(h, &rows);
-    h.push_str("</table>\n<h2>Pane areas</h2>\n<p>Upper bar: truth; lower bar: prediction (m², scaled to the largest).</p>\n");
+    h.push_str("</table>\n<h2>Pane areas</h2>\n<p>Upper bar: truth; lower bar: prediction (m², scaled to the largest; none for a pane not found).</p>\n");
     let largest = e
         .panes
         .iter()
@@ -319,16 +319,17 @@ fn glass_sections(h: &mut String, e: &GlassEvaluation) {
     let bar_rows: Vec<BarRow> = e
         .panes
         .iter()
-        .map(|p| BarRow {
-            label: format!("pane {}", p.truth_id),
-            bars: vec![
-                ("truth", p.true_area_m2 / largest, [70, 150, 200]),
-                (
-                    "predicted",
-                    p.predicted_area_m2.unwrap_or(0.0) / largest,
-                    [150, 200, 230],
-                ),
-            ],
+        .map(|p| {
+            // A pane not found has no predicted bar (not a bar of zero area).
+            let mut bars = vec![("truth", p.true_area_m2 / largest, [70, 150, 200])];
+            bars.extend(
+                p.predicted_area_m2
+                    .map(|a| ("predicted", a / largest, [150, 200, 230])),
+            );
+            BarRow {
+                label: format!("pane {}", p.truth_id),
+                bars,
+            }
         })
         .collect();
     h.push_str(&bars_svg("area-bars", &bar_rows, |v| {

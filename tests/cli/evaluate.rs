@@ -542,3 +542,77 @@ fn mask_metrics_equal_an_independent_computation() {
         "the cut merlon is missed: {instances}"
     );
 }
+
+#[test]
+fn glass_tables_give_seed_001s_errors_worked_by_hand_with_their_report() {
+    // Truth: two panes 4 m apart (match distance 2 m). Prediction: the first 0.05 m off
+    // (3, −4 cm), its normal turned 3° about z and flipped, 10 % too large; the second
+    // not found; a stray pane 15 m away. By hand: localization 0.050 m, angle 3.00°,
+    // area error 0.150 m² = 10.0 %.
+    let dir = Scratch::new("evaluate-glass");
+    let header = "object_id,centroid_x,centroid_y,centroid_z,normal_x,normal_y,normal_z,area_m2,width_m,height_m,points";
+    let truth = dir.write(
+        "windows.csv",
+        format!(
+            "{header}\n1,1.0,0.0,1.5,0,1,0,1.5,1.0,1.5,100\n2,5.0,0.0,1.5,0,1,0,2.0,1.0,2.0,100\n"
+        ),
+    );
+    let (s, c) = 3f64.to_radians().sin_cos();
+    let prediction = dir.write(
+        "glass.csv",
+        format!("{header}\n7,1.03,-0.04,1.5,{s},{},0,1.65,1.1,1.5,80\n8,20.0,0.0,1.5,0,1,0,2.0,1.0,2.0,50\n", -c),
+    );
+    let page = dir.path("glass.html");
+    let (run, e) = evaluate_with(
+        &dir,
+        &prediction,
+        &truth,
+        &["--report", page.to_str().unwrap()],
+    );
+    assert!(run.status.success(), "{}", stderr(&run));
+    assert_eq!(e["kind"], "glass");
+    assert_eq!(
+        (
+            e["true_panes"].as_u64(),
+            e["predicted_panes"].as_u64(),
+            e["found"].as_u64()
+        ),
+        (Some(2), Some(2), Some(1))
+    );
+    let close = |v: &Value, want: f64| (v.as_f64().unwrap() - want).abs() < 1e-6;
+    assert!(close(&e["match_distance"], 2.0));
+    assert!(close(&e["localization_m"]["max"], 0.05), "{e}");
+    assert!(close(&e["angle_deg"]["max"], 3.0), "{e}");
+    assert!(close(&e["area_error_m2"]["max"], 0.15), "{e}");
+    assert!(close(&e["area_error_pct"]["max"], 10.0), "{e}");
+    assert_eq!(
+        e["panes"][1]["predicted_id"],
+        Value::Null,
+        "pane 2 was not found"
+    );
+    let table = stdout(&run);
+    assert!(
+        table.contains("2 true panes, 2 predicted, 1 found"),
+        "{table}"
+    );
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert_eq!(
+        html.matches("<rect class=\"bar\"").count(),
+        3,
+        "two true areas, one predicted"
+    );
+    assert!(
+        html.contains("mean 0.050, max 0.050"),
+        "the localization is on the page"
+    );
+    rendered_report(&dir, &page, (1000, 900));
+    // A glass table against a damage table is refused, naming both kinds.
+    let (damage, _) = damage_tables(&dir);
+    let (run, _) = evaluate_with(&dir, &prediction, &damage, &[]);
+    assert!(!run.status.success());
+    assert!(
+        stderr(&run).contains("a glass table") && stderr(&run).contains("a damage table"),
+        "{}",
+        stderr(&run)
+    );
+}
