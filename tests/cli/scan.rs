@@ -121,6 +121,53 @@ fn the_scan_demo_is_a_scene_of_two_structured_stations_with_aligned_truth() {
         LabelSet::building_default(),
         "classes.json is the scene's"
     );
+    // Deterministic by seed: the same seed writes the same bytes, another moves the windows.
+    let files = |dir: &Path| -> Vec<(PathBuf, Vec<u8>)> {
+        let mut out = Vec::new();
+        let mut stack = vec![dir.to_owned()];
+        while let Some(d) = stack.pop() {
+            for entry in std::fs::read_dir(&d).unwrap().flatten() {
+                let path = entry.path();
+                if path.is_dir() {
+                    stack.push(path);
+                } else {
+                    let bytes = std::fs::read(&path).unwrap();
+                    out.push((path.strip_prefix(dir).unwrap().to_owned(), bytes));
+                }
+            }
+        }
+        out.sort();
+        out
+    };
+    for (seed, same) in [("5", true), ("6", false)] {
+        let again = dir.path(&format!("again-{seed}"));
+        let out = again.to_str().unwrap();
+        let run = ashlar(&[
+            "demo",
+            "--scan",
+            "--headless",
+            "--seed",
+            seed,
+            "--points",
+            "200000",
+            "--out",
+            out,
+        ]);
+        assert!(run.status.success(), "{}", stderr(&run));
+        let windows = |d: &Path| std::fs::read_to_string(d.join("gt/windows.csv")).unwrap();
+        if same {
+            assert!(
+                files(&demo) == files(&again),
+                "seed {seed} wrote other bytes"
+            );
+        } else {
+            assert_ne!(
+                windows(&demo),
+                windows(&again),
+                "seed {seed} placed the same windows"
+            );
+        }
+    }
 }
 
 #[test]
