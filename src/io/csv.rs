@@ -10,6 +10,24 @@ pub fn csv_field(text: &str) -> String {
     }
 }
 
+/// The records after the header line of `text`: each non-blank line's 1-based number and
+/// its fields, or an error naming `path` and the line.
+pub fn data_records<'a>(
+    path: &'a std::path::Path,
+    text: &'a str,
+) -> impl Iterator<Item = Result<(usize, Vec<String>), super::FormatError>> + 'a {
+    text.lines()
+        .enumerate()
+        .skip(1)
+        .filter(|(_, line)| !line.trim().is_empty())
+        .map(move |(index, line)| {
+            let number = index + 1;
+            split_csv_line(line)
+                .map(|fields| (number, fields))
+                .map_err(|e| super::FormatError::line(path, number, e))
+        })
+}
+
 /// The fields of one CSV line (RFC 4180 quoting; a quoted field may hold commas and
 /// doubled quotes, not line breaks). `Err` says what is wrong with the quoting.
 pub fn split_csv_line(line: &str) -> Result<Vec<String>, String> {

@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;
 
-use super::csv::{csv_field, split_csv_line};
+use super::csv::{csv_field, data_records, split_csv_line};
 use super::{FormatError, write_atomically};
 use crate::algo::damage::grades::Grade;
 use crate::algo::damage::{DamageReport, DamageRow, ObjectStatus};
@@ -60,11 +60,11 @@ pub fn is_damage_header(header: &str) -> bool {
 /// column.
 pub fn read_damage_csv(path: &Path) -> Result<Vec<DamageRow>, FormatError> {
     let text = std::fs::read_to_string(path).map_err(|e| FormatError::file(path, e.to_string()))?;
-    let mut lines = text.lines().enumerate();
     let names: Vec<&str> = DAMAGE_CSV_HEADER.split(',').collect();
-    let header = lines
+    let header = text
+        .lines()
         .next()
-        .map(|(_, l)| l.trim_start_matches('\u{feff}'))
+        .map(|l| l.trim_start_matches('\u{feff}'))
         .unwrap_or("");
     let header_fields = split_csv_line(header).map_err(|e| FormatError::line(path, 1, e))?;
     for (k, name) in names.iter().enumerate() {
@@ -82,12 +82,8 @@ pub fn read_damage_csv(path: &Path) -> Result<Vec<DamageRow>, FormatError> {
         }
     }
     let mut rows = Vec::new();
-    for (index, line) in lines {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let number = index + 1;
-        let fields = split_csv_line(line).map_err(|e| FormatError::line(path, number, e))?;
+    for record in data_records(path, &text) {
+        let (number, fields) = record?;
         if fields.len() < names.len() {
             return Err(FormatError::line(
                 path,

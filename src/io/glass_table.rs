@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;
 
-use super::csv::split_csv_line;
+use super::csv::{data_records, split_csv_line};
 use super::{FormatError, write_atomically};
 use crate::algo::glass::GlassPane;
 
@@ -45,8 +45,7 @@ pub fn is_glass_header(header: &str) -> bool {
 /// Reads a glass table; every error names the line and the column.
 pub fn read_glass_csv(path: &Path) -> Result<Vec<GlassPane>, FormatError> {
     let text = std::fs::read_to_string(path).map_err(|e| FormatError::io(path, &e))?;
-    let mut lines = text.lines().enumerate();
-    let header = lines.next().map_or("", |(_, l)| l);
+    let header = text.lines().next().unwrap_or("");
     if !is_glass_header(header) {
         return Err(FormatError::line(
             path,
@@ -56,12 +55,8 @@ pub fn read_glass_csv(path: &Path) -> Result<Vec<GlassPane>, FormatError> {
     }
     let names: Vec<&str> = GLASS_HEADER.split(',').collect();
     let mut rows = Vec::new();
-    for (index, line) in lines {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let number = index + 1;
-        let fields = split_csv_line(line).map_err(|e| FormatError::line(path, number, e))?;
+    for record in data_records(path, &text) {
+        let (number, fields) = record?;
         if fields.len() != names.len() {
             return Err(FormatError::line(
                 path,
