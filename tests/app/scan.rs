@@ -14,6 +14,8 @@ use ashlar::io::scene::{SceneOverrides, load_scene};
 use ashlar::model::{LabelSource, Scene};
 use ashlar::ui::OpenRequest;
 
+use egui_kittest::kittest::Queryable;
+
 use super::support::{self, run_until};
 
 /// `ashlar demo --scan` into `dir/scan`, then `ashlar panoramas` into `dir/panoramas`.
@@ -89,6 +91,16 @@ fn an_e57_scan_opens_as_the_panoramas_that_ashlar_panoramas_writes() {
         let ws = harness.state().workspace().unwrap();
         assert_eq!(ws.photo_wraps(), wraps, "photo {k}");
     }
+    // Zoomed in at the panorama's left edge, the view shows its right end beyond it.
+    let rect = harness
+        .get_by_role_and_label(egui::accesskit::Role::Image, "photo view")
+        .rect();
+    harness.hover_at(egui::pos2(rect.left() + 20.0, rect.center().y));
+    for _ in 0..3 {
+        harness.input_mut().events.push(egui::Event::Zoom(1.6));
+        harness.run_steps(2);
+    }
+    support::snapshot(&mut harness, "scan_panorama");
 }
 
 #[test]
