@@ -18,12 +18,12 @@ use crate::algo::panorama::{
     SynthesisParams, ViewParams, default_panorama_size, default_view_params, index_image,
     panorama_camera, render_rgb, view_key, virtual_views,
 };
-use crate::io::pixel_index::{PIXEL_INDEX_EXTENSION, write_pixel_index};
+use crate::io::pixel_index::write_pixel_index;
 use crate::io::ply::{PlyWriteOptions, PositionType, write_point_cloud};
 use crate::io::{
     CalibratedImage, FormatError, write_atomically, write_cameras_json, write_dir_atomically,
 };
-use crate::model::{Camera, PointCloud, PointLabels, Scene};
+use crate::model::{Camera, PointCloud, Scene, pixel_index_file};
 
 /// What to synthesize.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -109,8 +109,7 @@ pub fn write_panorama_scene(
                 &planned.camera,
                 &render_rgb(&index, cloud),
             )?;
-            let index_name = format!("{}.{PIXEL_INDEX_EXTENSION}", planned.key);
-            write_pixel_index(&dir.join("index").join(index_name), &index)?;
+            write_pixel_index(&pixel_index_file(&dir.join("index"), &planned.key), &index)?;
             calibrated.push(CalibratedImage {
                 name,
                 camera: planned.camera.clone(),
@@ -176,17 +175,13 @@ fn write_png(path: &Path, camera: &Camera, rgb: &[u8]) -> Result<(), FormatError
     })
 }
 
-/// The cloud without labels (the scene's points and colours).
+/// The scene's cloud as it is (a labelled scan keeps its labels), without a copy of it.
 fn write_cloud(path: &Path, cloud: &PointCloud) -> Result<(), FormatError> {
-    let plain = PointCloud {
-        labels: PointLabels::default(),
-        ..cloud.clone()
-    };
     let options = PlyWriteOptions {
         positions: PositionType::Auto,
         ..PlyWriteOptions::default()
     };
-    write_point_cloud(path, &plain, &options)
+    write_point_cloud(path, cloud, &options)
 }
 
 fn write_text(path: &Path, text: &str) -> Result<(), FormatError> {

@@ -15,9 +15,6 @@ const MAGIC: &[u8; 8] = b"ASHLARPX";
 const VERSION: u32 = 1;
 const HEADER_BYTES: u64 = 8 + 4 + 4 + 4 + 8 + 8;
 
-/// The extension of index files.
-pub const PIXEL_INDEX_EXTENSION: &str = "pxi";
-
 /// Writes `index` to `path` atomically.
 pub fn write_pixel_index(path: &Path, index: &PixelIndex) -> Result<(), FormatError> {
     write_atomically(path, |out| {

@@ -22,7 +22,7 @@ pub use label_image::LabelImage;
 pub use labels::{Instance, LabelClass, LabelSet, LabelSource};
 pub use mask::Mask;
 pub use mesh::Mesh;
-pub use pixel_index::{NO_POINT, PixelIndex};
+pub use pixel_index::{NO_POINT, PixelIndex, pixel_index_file};
 pub use project::{GrowthSettings, ImageAnnotation, InstanceImage, Project, SceneSource};
 pub use scan::{ScanGrid, ScanStation};
 pub use scene::{PixelGrid, Scene, SceneImage, is_image_key, without_extension};

@@ -1,6 +1,12 @@
 //! The exact pixel ↔ point correspondence of an image synthesized from a scan (seed 001
 //! §3.1): which cloud point each pixel shows, and which pixel each point fell in.
 
+/// Where the index of the image with key `key` lives in an index folder (`KEY.pxi`), for
+/// the writer and the scene that looks it up alike.
+pub fn pixel_index_file(dir: &std::path::Path, key: &str) -> std::path::PathBuf {
+    dir.join(format!("{key}.pxi"))
+}
+
 /// The pixel value of [`PixelIndex::pixel_point`] for a pixel that shows no point.
 pub const NO_POINT: u32 = u32::MAX;
 

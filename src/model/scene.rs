@@ -113,10 +113,7 @@ impl Scene {
 
     /// The pixel ↔ point index file of an image, when the scene has one for it.
     pub fn pixel_index_path(&self, image: &SceneImage) -> Option<PathBuf> {
-        let path = self
-            .pixel_index
-            .as_ref()?
-            .join(format!("{}.pxi", image.key()));
+        let path = super::pixel_index_file(self.pixel_index.as_ref()?, image.key());
         path.is_file().then_some(path)
     }
 

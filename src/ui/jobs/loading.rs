@@ -112,11 +112,15 @@ pub struct LoadJob {
     pub request: OpenRequest,
 }
 
+/// The user's cache folder, else one in the system temp folder.
+fn cache_base() -> PathBuf {
+    crate::util::cache_root::user_cache_root()
+        .unwrap_or_else(|| std::env::temp_dir().join("ashlar"))
+}
+
 /// The folder the demo scene with `params` is cached in.
 pub fn demo_cache_dir(params: &DemoParams) -> PathBuf {
-    let base = crate::util::cache_root::user_cache_root()
-        .unwrap_or_else(|| std::env::temp_dir().join("ashlar"));
-    base.join(format!(
+    cache_base().join(format!(
         "demo-s{}-p{}-i{}-{}x{}",
         params.seed, params.points, params.images, params.width, params.height
     ))
@@ -329,9 +333,9 @@ fn panorama_cache_dir(path: &Path) -> PathBuf {
     for file in files.iter().filter(|f| f.is_file()) {
         key.extend(file_identity(file).unwrap_or_default());
     }
-    let base = crate::util::cache_root::user_cache_root()
-        .unwrap_or_else(|| std::env::temp_dir().join("ashlar"));
-    base.join("panoramas").join(format!("{:016x}", fnv1a(&key)))
+    cache_base()
+        .join("panoramas")
+        .join(format!("{:016x}", fnv1a(&key)))
 }
 
 fn canonical(path: &Path) -> PathBuf {
