@@ -493,6 +493,95 @@ fn propagated_objects_keep_their_own_points_and_lose_what_their_glass_shows() {
     );
 }
 
+/// Writes the first station of `scene` to `ply` in its scanner frame, scaled by `scale`.
+fn write_in_scanner_frame(scene: &ashlar::model::Scene, scale: f64, ply: &Path) {
+    let station = &scene.stations[0];
+    let cloud = scene.cloud.as_ref().unwrap();
+    let local: Vec<[f64; 3]> = station
+        .points
+        .clone()
+        .map(|i| {
+            let p = station
+                .scanner_from_world
+                .transform_point(&cloud.world_position(i));
+            (p * scale).into()
+        })
+        .collect();
+    let mut scan = ashlar::model::PointCloud::from_world_positions(&local);
+    scan.colors = cloud
+        .colors
+        .as_ref()
+        .map(|c| c[station.points.clone()].to_vec());
+    let options = ashlar::io::ply::PlyWriteOptions {
+        positions: ashlar::io::ply::PositionType::Double,
+        ..Default::default()
+    };
+    ashlar::io::ply::write_point_cloud(ply, &scan, &options).unwrap();
+}
+
+#[test]
+fn glass_panes_do_not_depend_on_the_unit() {
+    // One station at 1 and at 1/100 scale (metres, then hectometres as if centimetres were
+    // read as metres): the same frame points, centroids and sizes scaled, the same normals.
+    let dir = Scratch::new("scan-glass-units");
+    let (demo, _) = scan_and_panoramas(&dir, 17);
+    let scene = load_scene(&demo.join("station_01.e57"), &SceneOverrides::default()).unwrap();
+    let masks = dir.path("masks");
+    std::fs::create_dir_all(masks.join("instances")).unwrap();
+    for sub in ["", "instances/"] {
+        let from = demo.join(format!("gt/masks/{sub}station_01.png"));
+        std::fs::copy(from, masks.join(format!("{sub}station.png"))).unwrap();
+    }
+    let panes = |scale: f64| {
+        let folder = dir.path(&format!("at-{scale}"));
+        std::fs::create_dir_all(&folder).unwrap();
+        write_in_scanner_frame(&scene, scale, &folder.join("cloud.ply"));
+        std::fs::copy(demo.join("classes.json"), folder.join("classes.json")).unwrap();
+        let pano = dir.path(&format!("pano-{scale}"));
+        let run = ashlar_on(
+            "panoramas",
+            &folder,
+            &[
+                "--station",
+                "0,0,0",
+                "--views",
+                "0",
+                "--out",
+                pano.to_str().unwrap(),
+            ],
+        );
+        assert!(run.status.success(), "{}", stderr(&run));
+        // The JSON keeps full precision (the CSV rounds to 6 decimals).
+        let table = dir.path(&format!("glass-{scale}.csv"));
+        let report = dir.path(&format!("glass-{scale}.json"));
+        run_with_masks(
+            "glass",
+            &pano,
+            &masks,
+            &table,
+            &["--json", report.to_str().unwrap()],
+        );
+        json(&report)["panes"].as_array().unwrap().clone()
+    };
+    let (metres, small) = (panes(1.0), panes(0.01));
+    assert_eq!(metres.len(), 3, "{metres:?}");
+    assert_eq!(metres.len(), small.len());
+    let f = |v: &Value| v.as_f64().unwrap();
+    for (m, s) in metres.iter().zip(&small) {
+        assert_eq!(m["points"], s["points"], "the same frame points");
+        for k in 0..3 {
+            let (mc, sc) = (f(&m["centroid"][k]), f(&s["centroid"][k]));
+            assert!((mc - 100.0 * sc).abs() < 1e-6, "{m} {s}");
+            assert!(
+                (f(&m["normal"][k]) - f(&s["normal"][k])).abs() < 1e-6,
+                "{m} {s}"
+            );
+        }
+        let (ma, sa) = (f(&m["area_m2"]), f(&s["area_m2"]));
+        assert!((ma - 1e4 * sa).abs() < 1e-6 * ma, "{m} {s}");
+    }
+}
+
 #[test]
 fn a_ply_scan_with_its_station_gives_the_panorama_of_the_e57() {
     // One station's points written to PLY in its scanner frame: `--station 0,0,0` must
@@ -514,23 +603,8 @@ fn a_ply_scan_with_its_station_gives_the_panorama_of_the_e57() {
     let e57 = demo.join("station_01.e57");
     let scene = load_scene(&e57, &SceneOverrides::default()).unwrap();
     let station = &scene.stations[0];
-    let cloud = scene.cloud.as_ref().unwrap();
-    let local: Vec<[f64; 3]> = (0..cloud.len())
-        .map(|i| {
-            station
-                .scanner_from_world
-                .transform_point(&cloud.world_position(i))
-                .into()
-        })
-        .collect();
-    let mut scan = ashlar::model::PointCloud::from_world_positions(&local);
-    scan.colors.clone_from(&cloud.colors);
     let ply = dir.path("station_01.ply");
-    let options = ashlar::io::ply::PlyWriteOptions {
-        positions: ashlar::io::ply::PositionType::Double,
-        ..Default::default()
-    };
-    ashlar::io::ply::write_point_cloud(&ply, &scan, &options).unwrap();
+    write_in_scanner_frame(&scene, 1.0, &ply);
     let grid = station.grid.unwrap();
     let size = format!("{}x{}", grid.columns, grid.columns / 2);
     let (a, b) = (dir.path("from-e57"), dir.path("from-ply"));
