@@ -384,8 +384,8 @@ pub fn propagate(
         progress,
     );
     // Back into cloud order: the colours and the (still packed) estimated normals
-    // through the index's slot map, no wider than they are now; then the positions in
-    // place, after the index's cells are freed; then the normals are unpacked.
+    // through the index's slot map, no wider than they are now; then the positions,
+    // after the index's cells are freed; then the normals are unpacked.
     let mut restore_secs = 0.0;
     let (outcome, slot_normals) = match outcome {
         Ok((report, normals)) => (Ok(report), normals),

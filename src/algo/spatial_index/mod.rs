@@ -25,7 +25,6 @@ mod cell_table;
 mod isolated;
 mod levels;
 pub mod morton;
-mod permute;
 mod query;
 
 use std::borrow::Cow;
@@ -118,17 +117,21 @@ impl SpatialIndex {
         self.table = None;
     }
 
-    /// Ends the index: its positions put back into cloud order in place (no second copy,
-    /// but one sequential walk). The cells are freed first; other slot-ordered columns go
-    /// back before, through [`Self::to_cloud_order`].
+    /// Ends the index: its positions put back into cloud order. The cells are freed first
+    /// and the slot-ordered positions as soon as they are scattered, so the copy costs
+    /// 12 B/point for the scatter's duration, as building the index did; other
+    /// slot-ordered columns go back before, through [`Self::to_cloud_order`].
     pub fn into_cloud_positions(self) -> Vec<[f32; 3]> {
         let Self {
-            mut positions,
+            positions,
             original,
+            table,
+            cell_keys,
+            cell_start,
             ..
         } = self;
-        permute::to_cloud_order_in_place(&mut positions, &original);
-        positions
+        drop((table, cell_keys, cell_start));
+        cloud_order(&original, &positions)
     }
 
     /// Number of indexed points.
