@@ -211,18 +211,26 @@ fn other_units_give_the_same_result() {
 }
 
 /// Anomalies within ΔE 10 of their stone (grey-green lichen on grey stone) grow without
-/// flooding it (measured on seed 5: exact 0.864, shifted 0.825, leak ≤ 0.08 %).
+/// flooding it, also from masks that bleed over their borders, whose seeds hold the stone
+/// around them: growth must not follow that stone's tone across the wall (measured: seed
+/// 5 exact 0.863, shifted 0.829, dilated 0.874, leak ≤ 0.31 %; seed 11 dilated 0.842,
+/// leak 0.36 %, where judging candidates against the patch's surround alone gave 0.654
+/// and a 5.6 % leak).
 #[test]
 fn low_contrast_classes() {
-    let f = fixture(5, Contrast::Low);
-    for (perturbation, bound) in [
-        (Perturbation::Exact, 0.83),
-        (Perturbation::Shifted(2, 2), 0.79),
-    ] {
+    let cases = [
+        (5, Perturbation::Exact, 0.83, 0.003),
+        (5, Perturbation::Shifted(2, 2), 0.79, 0.003),
+        (5, Perturbation::Dilated(2), 0.83, 0.006),
+        (11, Perturbation::Dilated(2), 0.78, 0.006),
+    ];
+    for (seed, perturbation, bound, leak) in cases {
+        let f = fixture(seed, Contrast::Low);
         let w = f.worst(&f.scene, perturbation, Criteria::Robust);
-        println!("seed 5, low contrast, {}: {w:?}", perturbation.name());
-        assert!(w.miou >= bound, "{}: {w:?}", perturbation.name());
-        assert!(w.leak <= 0.003, "{}: {w:?}", perturbation.name());
+        let name = perturbation.name();
+        println!("seed {seed}, low contrast, {name}: {w:?}");
+        assert!(w.miou >= bound, "seed {seed}, {name}: {w:?}");
+        assert!(w.leak <= leak, "seed {seed}, {name}: {w:?}");
     }
 }
 

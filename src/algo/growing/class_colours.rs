@@ -4,7 +4,9 @@
 //! A patch's samples are its trusted seeds (every seed of it when none is trusted). Its
 //! surround's samples are the points in the 3 × 3 × 3 block of runs around a spread of
 //! those seeds (runs are cells at least the growth radius wide) that are known not to be
-//! its class: blocked by the photos' evidence, or trusted seeds of other classes. Each
+//! its class: blocked by the photos' evidence, or trusted seeds of other classes. Its
+//! class's elsewhere samples are such points over the whole cloud, found among
+//! [`ELSEWHERE_CANDIDATES`] slots evenly spread over it (slots are in Morton order). Each
 //! model takes at most [`MAX_SAMPLES`] samples, evenly strided.
 
 use rayon::prelude::*;
@@ -21,6 +23,10 @@ const MAX_SAMPLES: usize = 4096;
 /// Trusted seeds per patch whose surroundings are sampled.
 const SURROUND_SEEDS: usize = 256;
 
+/// Slots looked at for a class's elsewhere samples: a bounded scan of any cloud that
+/// still finds a few hundred samples where a hundredth of it is known.
+const ELSEWHERE_CANDIDATES: usize = 1 << 16;
+
 /// What the models are built from, in slot order.
 pub(super) struct ColourInputs<'a> {
     /// Class per slot (0 = none).
@@ -36,6 +42,13 @@ pub(super) struct ColourInputs<'a> {
 impl ColourInputs<'_> {
     fn trusted(&self, slot: usize) -> bool {
         self.class[slot] != 0 && self.weak.is_none_or(|w| !w.contains(slot))
+    }
+
+    /// Whether `slot` is known not to be class `id`: blocked by the photos' evidence, or
+    /// a trusted seed of another class.
+    fn known_not(&self, slot: usize, id: u16) -> bool {
+        self.blocked.is_some_and(|b| b.contains(slot))
+            || (self.trusted(slot) && self.class[slot] != id)
     }
 
     fn lab(&self, slot: usize) -> Lab {
@@ -66,6 +79,17 @@ pub(super) fn class_colours(
             }
         }
     }
+    let mut present = vec![false; usize::from(u16::MAX) + 1];
+    for &(slot, _) in &patches.seeds {
+        present[usize::from(inputs.class[slot as usize])] = true;
+    }
+    let ids: Vec<u16> = (0..=u16::MAX)
+        .filter(|&id| present[usize::from(id)])
+        .collect();
+    let elsewhere: Vec<(u16, Option<ColourModel>)> = ids
+        .par_iter()
+        .map(|&id| (id, ColourModel::fit(&elsewhere_samples(inputs, id))))
+        .collect();
     (0..count)
         .into_par_iter()
         .map(|p| {
@@ -83,7 +107,15 @@ pub(super) fn class_colours(
             let class = ColourModel::fit(&samples)?;
             let id = inputs.class[*own.first()?];
             let surround = surround_samples(index, levels, inputs, own, id);
-            Some(ClassColour::new(class, ColourModel::fit(&surround)))
+            let elsewhere = elsewhere
+                .iter()
+                .find(|(class, _)| *class == id)
+                .and_then(|(_, model)| model.clone());
+            Some(ClassColour::new(
+                class,
+                ColourModel::fit(&surround),
+                elsewhere,
+            ))
         })
         .collect()
 }
@@ -109,10 +141,20 @@ fn surround_samples(
     let not_class: Vec<usize> = runs
         .iter()
         .flat_map(|&run| index.slots_of_cells(levels.cells(run)))
-        .filter(|&s| {
-            inputs.blocked.is_some_and(|b| b.contains(s))
-                || (inputs.trusted(s) && inputs.class[s] != id)
-        })
+        .filter(|&s| inputs.known_not(s, id))
+        .collect();
+    strided(&not_class, MAX_SAMPLES)
+        .map(|&s| inputs.lab(s))
+        .collect()
+}
+
+/// The colours known not to be class `id` among [`ELSEWHERE_CANDIDATES`] slots spread
+/// over the whole cloud.
+fn elsewhere_samples(inputs: &ColourInputs, id: u16) -> Vec<Lab> {
+    let stride = inputs.class.len().div_ceil(ELSEWHERE_CANDIDATES).max(1);
+    let not_class: Vec<usize> = (0..inputs.class.len())
+        .step_by(stride)
+        .filter(|&s| inputs.known_not(s, id))
         .collect();
     strided(&not_class, MAX_SAMPLES)
         .map(|&s| inputs.lab(s))

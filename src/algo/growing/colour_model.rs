@@ -2,26 +2,35 @@
 //! closer to the class than to what surrounds the class.
 //!
 //! A threshold on ΔE alone floods low-contrast patches (grey-green lichen on grey stone
-//! sits within ΔE 10–12 of it) and starves textured ones. So each growing class gets two
+//! sits within ΔE 10–12 of it) and starves textured ones. So each growing class gets
 //! colour models in CIELAB, each a small mixture of isotropic Gaussians fitted by k-means:
 //! - the *class* model, from the class's trusted seeds (projected labels of a clear
 //!   margin);
 //! - the *surround* model, from the points around those seeds that are known not to be
 //!   the class: those the photos' evidence keeps from growing (seen as none of the
-//!   classes) and the trusted seeds of the other classes.
+//!   classes) and the trusted seeds of the other classes;
+//! - the *elsewhere* model, from such points over the whole cloud.
 //!
 //! A colour passes when the class explains it [`LIKELIHOOD_RATIO`] times better than the
-//! surround (mixture likelihoods), and it lies within [`REACH`] standard deviations of a
-//! class centre (a colour far from both models is no evidence for the class). A class with
-//! no surround samples (no complete photo, or nothing around it) passes on the reach
-//! alone. Seeds that are wrong (stone-coloured seeds of a lichen class among stone) give a
-//! class model that explains the stone no better than its surround does, and nothing
+//! surround and [`ELSEWHERE_RATIO`] times better than elsewhere (mixture likelihoods), and it lies within [`REACH`]
+//! standard deviations of a class centre (a colour far from both models is no evidence for
+//! the class). The elsewhere model is what stops growth that has travelled away from its
+//! seeds, onto stone of a tone the surround never sampled: a colour far from both the
+//! class and its surround passes the ratio on the tails alone. A class with no surround
+//! samples (no complete photo, or nothing around it) passes on the reach and elsewhere
+//! alone. Seeds that are wrong (stone-coloured seeds of a lichen class among stone) give
+//! a class model that explains the stone no better than its surround does, and nothing
 //! passes.
 
 use crate::algo::color::{Lab, delta_e76_squared};
 
 /// How many times better the class must explain a colour than its surround.
 pub const LIKELIHOOD_RATIO: f32 = 4.0;
+
+/// How many times better the class must explain a colour than the cloud elsewhere: at
+/// all, since the elsewhere model mixes tones from all over the cloud and a low-contrast
+/// class sits within ΔE 10 of some of them.
+pub const ELSEWHERE_RATIO: f32 = 1.0;
 
 /// Largest distance to a class centre, in that centre's standard deviations.
 pub const REACH: f32 = 3.0;
@@ -151,19 +160,30 @@ impl ColourModel {
 pub struct ClassColour {
     class: ColourModel,
     surround: Option<ColourModel>,
+    elsewhere: Option<ColourModel>,
 }
 
 impl ClassColour {
-    /// The criterion of a class with these models.
-    pub fn new(class: ColourModel, surround: Option<ColourModel>) -> Self {
-        Self { class, surround }
+    /// The criterion of a class with these models (see the module docs).
+    pub fn new(
+        class: ColourModel,
+        surround: Option<ColourModel>,
+        elsewhere: Option<ColourModel>,
+    ) -> Self {
+        Self {
+            class,
+            surround,
+            elsewhere,
+        }
     }
 
     /// Whether `lab` speaks against the class: the surround explains it
     /// [`LIKELIHOOD_RATIO`] times better, or, for a class with no surround, it lies beyond
     /// the reach. A projected label growth does not trust is taken back only then: a
     /// colour that fits both models, or neither (a lit face of a class seeded in shade),
-    /// leaves the photos' word standing.
+    /// leaves the photos' word standing, and so does one that only the elsewhere model
+    /// explains (a label is taken back on the evidence around its class, not on the look
+    /// of the cloud at large).
     pub fn contradicts(&self, lab: Lab) -> bool {
         match &self.surround {
             Some(surround) => {
@@ -181,11 +201,17 @@ impl ClassColour {
         if beyond(m2, REACH * REACH) {
             return None;
         }
-        if let Some(surround) = &self.surround {
-            let ratio = self.class.log_density(lab) - surround.log_density(lab);
-            if ratio.is_nan() || ratio < LIKELIHOOD_RATIO.ln() {
-                return None;
-            }
+        let own = self.class.log_density(lab);
+        let outdone = |other: &Option<ColourModel>, min_log_ratio: f32| {
+            other.as_ref().is_some_and(|o| {
+                let ratio = own - o.log_density(lab);
+                ratio.is_nan() || ratio < min_log_ratio
+            })
+        };
+        if outdone(&self.surround, LIKELIHOOD_RATIO.ln())
+            || outdone(&self.elsewhere, ELSEWHERE_RATIO.ln())
+        {
+            return None;
         }
         Some((m2, 1.0 - m2.sqrt() / REACH))
     }
@@ -244,6 +270,7 @@ mod tests {
         let criterion = ClassColour::new(
             ColourModel::fit(&cloud_of(lichen, 2.0, 800, &mut rng)).unwrap(),
             ColourModel::fit(&cloud_of(stone, 2.0, 800, &mut rng)),
+            None,
         );
         let test_stone = cloud_of(stone, 2.0, 2000, &mut rng);
         let test_lichen = cloud_of(lichen, 2.0, 2000, &mut rng);
@@ -272,6 +299,7 @@ mod tests {
         let criterion = ClassColour::new(
             ColourModel::fit(&cloud_of(stone, 4.0, 12, &mut rng)).unwrap(),
             ColourModel::fit(&cloud_of(stone, 4.0, 2000, &mut rng)),
+            None,
         );
         let passed = cloud_of(stone, 4.0, 5000, &mut rng)
             .into_iter()
@@ -291,13 +319,56 @@ mod tests {
         let criterion = ClassColour::new(
             class.clone(),
             ColourModel::fit(&cloud_of(stone, 3.0, 600, &mut rng)),
+            None,
         );
         assert!(criterion.contradicts(stone));
         assert!(!criterion.contradicts(lichen));
         assert!(!criterion.contradicts(far));
-        let alone = ClassColour::new(class, None);
+        let alone = ClassColour::new(class, None, None);
         assert!(alone.contradicts(far));
         assert!(!alone.contradicts(lichen));
+    }
+
+    /// Growth that travelled away from its seeds meets stone of a tone its surround never
+    /// sampled: the ratio against the surround alone passes it on the tails, the model of
+    /// what is known not to be the class elsewhere in the cloud stops it. That model does
+    /// not take back a projected label of that tone: only the surround does.
+    #[test]
+    fn a_tone_known_elsewhere_stops_growth_but_takes_no_label_back() {
+        let mut rng = SplitMix64::new(7);
+        let (near_stone, far_stone, lichen) =
+            ([55.0, 0.0, 2.0], [54.0, 1.0, 11.0], [50.0, -6.0, 12.0]);
+        let class = ColourModel::fit(&cloud_of(lichen, 3.5, 600, &mut rng)).unwrap();
+        let surround = ColourModel::fit(&cloud_of(near_stone, 2.0, 800, &mut rng));
+        let elsewhere = ColourModel::fit(
+            &[
+                cloud_of(near_stone, 2.0, 1000, &mut rng),
+                cloud_of(far_stone, 1.5, 1000, &mut rng),
+            ]
+            .concat(),
+        );
+        let local_only = ClassColour::new(class.clone(), surround.clone(), None);
+        let criterion = ClassColour::new(class, surround, elsewhere);
+        let far = cloud_of(far_stone, 1.5, 2000, &mut rng);
+        let own = cloud_of(lichen, 2.0, 2000, &mut rng);
+        let passing =
+            |c: &ClassColour, s: &[Lab]| s.iter().filter(|&&l| c.judge(l).is_some()).count();
+        assert!(
+            passing(&local_only, &far) > 1000,
+            "the surround alone passes {}",
+            passing(&local_only, &far)
+        );
+        assert!(
+            passing(&criterion, &far) < 100,
+            "{}",
+            passing(&criterion, &far)
+        );
+        assert!(
+            passing(&criterion, &own) > 1700,
+            "{}",
+            passing(&criterion, &own)
+        );
+        assert!(!criterion.contradicts(far_stone));
     }
 
     /// A textured class of two tones keeps both as centres; a colour far from both
@@ -313,7 +384,7 @@ mod tests {
         let model = ColourModel::fit(&tones).unwrap();
         assert!(model.mahalanobis2([40.0, 20.0, 30.0]) < 1.0);
         assert!(model.mahalanobis2([70.0, 5.0, 50.0]) < 1.0);
-        let alone = ClassColour::new(model, None);
+        let alone = ClassColour::new(model, None, None);
         assert!(
             alone
                 .judge([41.0, 19.0, 31.0])
