@@ -2,7 +2,12 @@
 
 use std::path::PathBuf;
 
+use indicatif::{ProgressBar, ProgressStyle};
+
 use crate::io::scene::SceneOverrides;
+
+/// Steps of the cloud-reading bar.
+const BAR_STEPS: u64 = 1000;
 
 /// `SCENE [--cloud FILE] [--mesh FILE] [--cameras FILE] [--images DIR]`.
 #[derive(Debug, Clone, clap::Args)]
@@ -34,10 +39,19 @@ impl SceneArgs {
         }
     }
 
-    /// Loads the scene these arguments name.
-    /// What loading left out is said on stderr.
+    /// Loads the scene these arguments name, with a bar on stderr while the cloud is read
+    /// (drawn only on a terminal). What loading left out is said on stderr.
     pub fn load(&self) -> anyhow::Result<crate::model::Scene> {
-        let scene = crate::io::scene::load_scene(&self.scene, &self.overrides())?;
+        let bar = ProgressBar::new(BAR_STEPS).with_style(
+            ProgressStyle::with_template("reading the point cloud [{bar:40}] {percent}% {elapsed}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        let loaded =
+            crate::io::scene::load_scene_reporting(&self.scene, &self.overrides(), &mut |f| {
+                bar.set_position((f64::from(f) * BAR_STEPS as f64) as u64);
+            });
+        bar.finish_and_clear();
+        let scene = loaded?;
         for note in &scene.notes {
             eprintln!("warning: {note}");
         }

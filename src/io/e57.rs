@@ -54,6 +54,19 @@ pub fn e57_files(dir: &Path) -> Vec<PathBuf> {
 /// Reads `path`: an `.e57` file, or a folder whose `.e57` files are read in name order;
 /// their embedded photos too when `with_photos` (written to the cache as they are read).
 pub fn read_e57(path: &Path, with_photos: bool) -> Result<E57Cloud, FormatError> {
+    read_e57_reporting(path, with_photos, &mut |_| {})
+}
+
+/// Points between two reports of [`read_e57_reporting`].
+const REPORT_POINTS: u64 = 1 << 20;
+
+/// [`read_e57`], telling `progress` the share read (0..=1) every [`REPORT_POINTS`] points
+/// and after each scan: each file counts alike, its scans by their record counts.
+pub fn read_e57_reporting(
+    path: &Path,
+    with_photos: bool,
+    progress: &mut dyn FnMut(f32),
+) -> Result<E57Cloud, FormatError> {
     let files = if path.is_dir() {
         e57_files(path)
     } else {
@@ -66,16 +79,26 @@ pub fn read_e57(path: &Path, with_photos: bool) -> Result<E57Cloud, FormatError>
     let mut skipped = 0u64;
     let mut stations = Vec::new();
     let mut images = EmbeddedImages::default();
-    for file in &files {
+    for (file_index, file) in files.iter().enumerate() {
         let bad =
             |e: ::e57::Error| FormatError::file(file, format!("not a readable E57 file: {e}"));
         let mut reader = ::e57::E57Reader::from_file(file).map_err(bad)?;
         let scans = reader.pointclouds();
+        let records = scans.iter().map(|s| s.records).sum::<u64>().max(1);
+        let mut read = 0u64;
+        let mut report = |read: u64| {
+            let within = read.min(records) as f32 / records as f32;
+            progress((file_index as f32 + within) / files.len() as f32);
+        };
         for (index, scan) in scans.iter().enumerate() {
             let first = world.len();
             let points = reader.pointcloud_simple(scan).map_err(bad)?;
             for point in points {
                 let point = point.map_err(bad)?;
+                read += 1;
+                if read.is_multiple_of(REPORT_POINTS) {
+                    report(read);
+                }
                 let ::e57::CartesianCoordinate::Valid { x, y, z } = point.cartesian else {
                     skipped += 1;
                     continue;
@@ -88,6 +111,7 @@ pub fn read_e57(path: &Path, with_photos: bool) -> Result<E57Cloud, FormatError>
                         .map(|c| [channel(c.red), channel(c.green), channel(c.blue)]),
                 );
             }
+            report(read);
             let name = station_name(file, scan, index, scans.len());
             stations.push(ScanStation {
                 name: unique_name(&stations, name),

@@ -55,10 +55,20 @@ pub fn extension(path: &Path) -> String {
 /// Reads a point cloud (PLY, LAS, LAZ, E57); LAS classification codes map back to classes of
 /// `labels`.
 pub fn read_point_cloud(path: &Path, labels: &LabelSet) -> Result<PointCloud, FormatError> {
+    read_point_cloud_reporting(path, labels, &mut |_| {})
+}
+
+/// [`read_point_cloud`], telling `progress` the share of the cloud read (0..=1) as it goes,
+/// for the loading screen of a cloud of tens of millions of points.
+pub fn read_point_cloud_reporting(
+    path: &Path,
+    labels: &LabelSet,
+    progress: &mut dyn FnMut(f32),
+) -> Result<PointCloud, FormatError> {
     match extension(path).as_str() {
-        "ply" => ply::read_point_cloud(path),
-        "las" | "laz" => las::read_las(path, labels),
-        "e57" => Ok(e57::read_e57(path, false)?.cloud),
+        "ply" => ply::read_point_cloud_reporting(path, progress),
+        "las" | "laz" => las::read_las_reporting(path, labels, progress),
+        "e57" => Ok(e57::read_e57_reporting(path, false, progress)?.cloud),
         other => Err(unsupported(
             path,
             "point cloud",

@@ -24,7 +24,7 @@ use serde::Deserialize;
 
 use super::cameras::{CalibratedImage, read_cameras};
 use super::image_lookup::ImageFolder;
-use super::{FormatError, read_mesh, read_point_cloud};
+use super::{FormatError, read_mesh, read_point_cloud_reporting};
 use crate::model::{LabelSet, PixelGrid, Scene, SceneImage};
 
 /// Parts given on the command line that replace the detected ones.
@@ -90,6 +90,16 @@ struct Manifest {
 
 /// Loads the scene at `path` (folder or scene.json) with overrides applied.
 pub fn load_scene(path: &Path, overrides: &SceneOverrides) -> Result<Scene, FormatError> {
+    load_scene_reporting(path, overrides, &mut |_| {})
+}
+
+/// [`load_scene`], telling `cloud_progress` the share of the point cloud read (0..=1) as
+/// it is read: the longest part of opening a real-size scene.
+pub fn load_scene_reporting(
+    path: &Path,
+    overrides: &SceneOverrides,
+    cloud_progress: &mut dyn FnMut(f32),
+) -> Result<Scene, FormatError> {
     let mut parts = match detect_scene(path) {
         Ok(parts) => parts,
         // A plain folder is fine when the command line names the parts.
@@ -102,7 +112,7 @@ pub fn load_scene(path: &Path, overrides: &SceneOverrides) -> Result<Scene, Form
         Err(error) => return Err(error),
     };
     apply_overrides(&mut parts, overrides);
-    read_parts(path, &parts)
+    read_parts(path, &parts, cloud_progress)
 }
 
 /// Works out which files make up the scene at `path`.
@@ -382,7 +392,11 @@ fn apply_overrides(parts: &mut SceneParts, overrides: &SceneOverrides) {
     replace(&mut parts.images, &overrides.images);
 }
 
-fn read_parts(source: &Path, parts: &SceneParts) -> Result<Scene, FormatError> {
+fn read_parts(
+    source: &Path,
+    parts: &SceneParts,
+    cloud_progress: &mut dyn FnMut(f32),
+) -> Result<Scene, FormatError> {
     let labels = match &parts.labels {
         Some(path) => read_label_set(path)?,
         None => LabelSet::heritage_default(),
@@ -419,7 +433,7 @@ fn read_parts(source: &Path, parts: &SceneParts) -> Result<Scene, FormatError> {
     }
     if let Some(cloud) = &parts.cloud {
         scene.cloud = Some(if is_e57(cloud) {
-            let read = super::e57::read_e57(cloud, true)?;
+            let read = super::e57::read_e57_reporting(cloud, true, cloud_progress)?;
             if read.skipped > 0 {
                 scene.notes.push(format!(
                     "{}: {} points without a valid position (no range) were left out",
@@ -442,7 +456,7 @@ fn read_parts(source: &Path, parts: &SceneParts) -> Result<Scene, FormatError> {
             }
             read.cloud
         } else {
-            read_point_cloud(cloud, &scene.labels)?
+            read_point_cloud_reporting(cloud, &scene.labels, cloud_progress)?
         });
     }
     if let Some(mesh) = &parts.mesh {
@@ -542,4 +556,35 @@ fn locate_image(
         grid,
         camera: image.camera,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::PointCloud;
+
+    /// A scene of a cloud alone reports the cloud's read as it goes, ending at 1, and
+    /// gives the cloud [`load_scene`] gives.
+    #[test]
+    fn the_cloud_read_is_reported_up_to_one() {
+        let dir = crate::testing::scratch::dir("scene-progress");
+        let world: Vec<[f64; 3]> = (0..5000).map(|i| [f64::from(i) * 0.01, 0.0, 1.0]).collect();
+        let cloud = PointCloud::from_world_positions(&world);
+        for name in ["cloud.ply", "cloud.las"] {
+            let folder = dir.join(name.replace('.', "-"));
+            std::fs::create_dir_all(&folder).unwrap();
+            crate::io::write_point_cloud(&folder.join(name), &cloud, &LabelSet::heritage_default())
+                .unwrap();
+            let mut heard = Vec::new();
+            let scene =
+                load_scene_reporting(&folder, &SceneOverrides::default(), &mut |f| heard.push(f))
+                    .unwrap();
+            assert!(!heard.is_empty(), "{name}");
+            assert!(heard.windows(2).all(|w| w[0] <= w[1]), "{name}: {heard:?}");
+            assert_eq!(heard.last(), Some(&1.0), "{name}");
+            let plain = load_scene(&folder, &SceneOverrides::default()).unwrap();
+            assert_eq!(scene.cloud, plain.cloud, "{name}");
+            assert_eq!(scene.cloud.map(|c| c.len()), Some(5000), "{name}");
+        }
+    }
 }

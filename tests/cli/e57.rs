@@ -252,6 +252,7 @@ fn an_e57_files_embedded_photos_are_photos_with_their_cameras() {
     }
 }
 
+/// A folder of E57 files is one scene of all their scans, its read reported file by file.
 #[test]
 fn a_folder_of_e57_files_is_one_scene_of_all_their_scans() {
     let dir = Scratch::new("e57-folder");
@@ -261,11 +262,20 @@ fn a_folder_of_e57_files_is_one_scene_of_all_their_scans() {
     assert!(run.status.success(), "{}", stderr(&run));
     let info: Value = serde_json::from_str(&stdout(&run)).unwrap();
     assert_eq!(info["points"], 3000);
-    let scene = ashlar::io::scene::load_scene(
+    // The read's progress: each file counts alike, reported after each of its scans.
+    let mut heard = Vec::new();
+    let scene = ashlar::io::scene::load_scene_reporting(
         &dir.path("scans"),
         &ashlar::io::scene::SceneOverrides::default(),
+        &mut |f| heard.push(f),
     )
     .unwrap();
+    assert!(heard.windows(2).all(|w| w[0] <= w[1]), "{heard:?}");
+    assert!(
+        heard.contains(&0.5),
+        "the first file ends half way: {heard:?}"
+    );
+    assert_eq!(heard.last(), Some(&1.0));
     let cloud = scene.cloud.unwrap();
     assert_eq!(cloud.len(), 3000);
     check_cloud(&first, &expected, 1);

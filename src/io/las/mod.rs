@@ -41,7 +41,7 @@ mod write;
 #[cfg(test)]
 mod tests;
 
-pub use read::read_las;
+pub use read::{read_las, read_las_reporting};
 pub use write::write_las;
 
 #[cfg(doc)]

@@ -59,6 +59,30 @@ fn check_bounds(
 /// Reads a LAS 1.0–1.4 or LAZ file; classification codes become class ids of `labels`
 /// (see the module docs for codes no class claims).
 pub fn read_las(path: &Path, labels: &LabelSet) -> Result<PointCloud, FormatError> {
+    read_las_reporting(path, labels, &mut |_| {})
+}
+
+/// Points decoded per batch of [`read_las_reporting`]: the progress moves every 1 M points
+/// (about a second of LAZ decoding on one core).
+const BATCH_POINTS: u64 = 1 << 20;
+
+/// [`read_las`], telling `progress` the share of the points read (0..=1) after each batch
+/// of [`BATCH_POINTS`].
+pub fn read_las_reporting(
+    path: &Path,
+    labels: &LabelSet,
+    progress: &mut dyn FnMut(f32),
+) -> Result<PointCloud, FormatError> {
+    read_in_batches(path, labels, BATCH_POINTS, progress)
+}
+
+/// [`read_las_reporting`] in batches of `batch` points.
+pub(super) fn read_in_batches(
+    path: &Path,
+    labels: &LabelSet,
+    batch: u64,
+    progress: &mut dyn FnMut(f32),
+) -> Result<PointCloud, FormatError> {
     let file_len = header_check::check(path)?;
     let las_error = |e| header_check::from_las(path, file_len, e);
     let mut reader = las::Reader::from_path(path).map_err(las_error)?;
@@ -66,7 +90,7 @@ pub fn read_las(path: &Path, labels: &LabelSet) -> Result<PointCloud, FormatErro
     let expected = reader.header().number_of_points();
     let compressed = reader.header().laz_vlr().is_ok();
     // The LAZ decoder asserts on a corrupt chunk: its panic is the file's error.
-    let data = catch_quietly(|| reader.read_all())
+    let data = catch_quietly(|| read_records(&mut reader, batch, progress))
         .map_err(|panic| {
             FormatError::file(path, format!("corrupt compressed point data ({panic})"))
         })?
@@ -165,6 +189,30 @@ pub fn read_las(path: &Path, labels: &LabelSet) -> Result<PointCloud, FormatErro
         }
     }
     Ok(cloud)
+}
+
+/// Every point record of `reader`, read `batch` at a time into one buffer.
+fn read_records(
+    reader: &mut las::Reader,
+    batch: u64,
+    progress: &mut dyn FnMut(f32),
+) -> las::Result<las::PointData> {
+    let expected = reader.header().number_of_points();
+    let record_len = reader.header().point_format().len() as usize;
+    let mut bytes = Vec::with_capacity(usize::try_from(expected).unwrap_or(0) * record_len);
+    let mut read = 0u64;
+    while read < expected {
+        let part = reader.read_points(batch.max(1).min(expected - read))?;
+        if part.is_empty() {
+            break;
+        }
+        bytes.extend_from_slice(part.raw_bytes());
+        read += part.len() as u64;
+        progress(read as f32 / expected as f32);
+    }
+    las::PointDataBuilder::new()
+        .for_header(reader.header())
+        .build_from_bytes(bytes)
 }
 
 /// The extra dimensions declared by the Extra Bytes VLR, checked against the record size.

@@ -294,3 +294,22 @@ fn reads_a_las_1_2_file_written_by_laspy() {
         ]
     );
 }
+
+/// LAS and LAZ read in batches give the one-batch cloud, the progress rising after every
+/// batch to 1.
+#[test]
+fn batches_give_the_same_cloud_with_rising_progress() {
+    let (_, cloud) = sample_cloud(300);
+    let labels = LabelSet::heritage_default();
+    for name in ["batches.las", "batches.laz"] {
+        let path = temp(name);
+        write_las(&path, &cloud, &labels).unwrap();
+        let whole = read::read_in_batches(&path, &labels, 1 << 20, &mut |_| {}).unwrap();
+        let mut heard = Vec::new();
+        let batched = read::read_in_batches(&path, &labels, 7, &mut |f| heard.push(f)).unwrap();
+        assert_eq!(batched, whole, "{name}");
+        assert_eq!(heard.len(), 300usize.div_ceil(7), "{name}");
+        assert!(heard.windows(2).all(|w| w[0] < w[1]), "{name}: {heard:?}");
+        assert_eq!(heard.last(), Some(&1.0), "{name}");
+    }
+}

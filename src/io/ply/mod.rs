@@ -61,12 +61,23 @@ const UV_NAMES: [[&str; 2]; 3] = [["s", "t"], ["u", "v"], ["texture_u", "texture
 
 /// Reads the `vertex` element of a PLY file as a point cloud (other elements are skipped).
 pub fn read_point_cloud(path: &Path) -> Result<PointCloud, FormatError> {
+    read_point_cloud_reporting(path, &mut |_| {})
+}
+
+/// [`read_point_cloud`], telling `progress` the share of the cloud read (0..=1) as it
+/// goes: after each piece of a binary file, at the end for the others.
+pub fn read_point_cloud_reporting(
+    path: &Path,
+    progress: &mut dyn FnMut(f32),
+) -> Result<PointCloud, FormatError> {
     #[cfg(unix)]
-    if let Some(cloud) = stream::read_point_cloud(path)? {
+    if let Some(cloud) = stream::read_point_cloud(path, progress)? {
         return Ok(cloud);
     }
     let file = read_whole(path)?;
-    with_body(path, &file, vertex::decode)
+    let cloud = with_body(path, &file, vertex::decode)?;
+    progress(1.0);
+    Ok(cloud)
 }
 
 /// Whether a PLY file holds faces (a mesh) rather than only vertices (a cloud), from its

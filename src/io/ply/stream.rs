@@ -32,14 +32,22 @@ const PIECE_BYTES: usize = 16 << 20;
 /// Bytes per positional read; a piece's reads run in parallel.
 const READ_BYTES: usize = 4 << 20;
 
-/// Reads the vertex element of a binary PLY piece by piece; `None` when the file is not
-/// one this reader handles (see the module doc).
-pub fn read_point_cloud(path: &Path) -> Result<Option<PointCloud>, FormatError> {
-    read_in_pieces(path, PIECE_BYTES)
+/// Reads the vertex element of a binary PLY piece by piece, telling `progress` the share
+/// of the rows read after each piece; `None` when the file is not one this reader handles
+/// (see the module doc).
+pub fn read_point_cloud(
+    path: &Path,
+    progress: &mut dyn FnMut(f32),
+) -> Result<Option<PointCloud>, FormatError> {
+    read_in_pieces(path, PIECE_BYTES, progress)
 }
 
 /// [`read_point_cloud`] in pieces of about `piece_bytes`.
-fn read_in_pieces(path: &Path, piece_bytes: usize) -> Result<Option<PointCloud>, FormatError> {
+fn read_in_pieces(
+    path: &Path,
+    piece_bytes: usize,
+    progress: &mut dyn FnMut(f32),
+) -> Result<Option<PointCloud>, FormatError> {
     let io = |e: std::io::Error| FormatError::io(path, &e);
     let file = File::open(path).map_err(io)?;
     let len = file.metadata().map_err(io)?.len();
@@ -80,17 +88,24 @@ fn read_in_pieces(path: &Path, piece_bytes: usize) -> Result<Option<PointCloud>,
         rows: element.count,
         rows_per_piece: (piece_bytes / stride).max(1),
     };
-    if plan.xyz_needs_origin() {
+    // The origin pass, when there is one, is half of the work the progress counts.
+    let passes = if plan.xyz_needs_origin() { 2 } else { 1 };
+    let total = (element.count * passes).max(1) as f32;
+    if passes == 2 {
         let mut bounds = NO_BOUNDS;
         let mut buffer = Vec::new();
         for rows in pieces.ranges() {
+            let end = rows.end;
             pieces.read(rows, &mut buffer).map_err(io)?;
             bounds = merge_bounds(bounds, plan.bounds(&buffer));
+            progress(end as f32 / total);
         }
         plan.set_origin(bounds);
     }
+    let done_before = (element.count * (passes - 1)) as f32;
+    let mut decoded = |end: usize| progress((done_before + end as f32) / total);
     let mut cloud = plan.empty_cloud(element);
-    decode(&pieces, &plan, element, &mut cloud).map_err(|e| match e {
+    decode(&pieces, &plan, element, &mut cloud, &mut decoded).map_err(|e| match e {
         PieceError::Io(e) => io(e),
         PieceError::Bad { message, offset } => FormatError {
             path: path.to_owned(),
@@ -141,12 +156,14 @@ impl Pieces<'_> {
     }
 }
 
-/// Decodes every piece into `cloud`, reading the next piece while one is decoded.
+/// Decodes every piece into `cloud`, reading the next piece while one is decoded; `done`
+/// hears the end row of each piece decoded.
 fn decode(
     pieces: &Pieces,
     plan: &Plan,
     element: &Element,
     cloud: &mut PointCloud,
+    done: &mut dyn FnMut(usize),
 ) -> Result<(), PieceError> {
     let ranges: Vec<Range<usize>> = pieces.ranges().collect();
     let (mut current, mut next) = (Vec::new(), Vec::new());
@@ -168,6 +185,7 @@ fn decode(
             PieceError::Bad { message, offset }
         })?;
         read.map_err(PieceError::Io)?;
+        done(rows.end);
         std::mem::swap(&mut current, &mut next);
     }
     Ok(())
@@ -193,7 +211,8 @@ mod tests {
     }
 
     /// Pieces of one row, of a few rows and of more than the file give the whole-file
-    /// reader's cloud, with `float` and with `double` (origin pass) coordinates.
+    /// reader's cloud, with `float` and with `double` (origin pass) coordinates; the
+    /// progress rises after every piece (of both passes) and ends at 1.
     #[test]
     fn pieces_give_the_whole_file_readers_cloud() {
         let layouts = [
@@ -215,9 +234,25 @@ mod tests {
             )
             .unwrap();
             let want = whole(&path).unwrap();
-            for piece_bytes in [1, 7 * 41, 64 << 20] {
-                let got = read_in_pieces(&path, piece_bytes).unwrap();
+            let passes = if positions == PositionType::Float {
+                1
+            } else {
+                2
+            };
+            // One row per piece, a few rows, the whole file in one.
+            for (piece_bytes, pieces) in [(1, Some(1001)), (7 * 41, None), (64 << 20, Some(1))] {
+                let mut heard = Vec::new();
+                let got = read_in_pieces(&path, piece_bytes, &mut |f| heard.push(f)).unwrap();
                 assert_eq!(got.as_ref(), Some(&want), "{positions:?}, {piece_bytes} B");
+                if let Some(pieces) = pieces {
+                    assert_eq!(
+                        heard.len(),
+                        pieces * passes,
+                        "{positions:?}, {piece_bytes} B"
+                    );
+                }
+                assert!(heard.windows(2).all(|w| w[0] < w[1]), "{heard:?}");
+                assert_eq!(heard.last(), Some(&1.0));
             }
         }
     }
@@ -239,7 +274,7 @@ mod tests {
         let path = temp("bad_in_piece.ply");
         std::fs::write(&path, &file).unwrap();
         let want = whole(&path).unwrap_err();
-        let got = read_in_pieces(&path, 13 * 50).unwrap_err();
+        let got = read_in_pieces(&path, 13 * 50, &mut |_| {}).unwrap_err();
         assert_eq!((got.location, &got.reason), (want.location, &want.reason));
         assert!(got.reason.contains("vertex 321"), "{got}");
     }
@@ -278,7 +313,11 @@ mod tests {
         for (name, bytes) in cases {
             let path = temp(name);
             std::fs::write(&path, bytes).unwrap();
-            assert_eq!(read_in_pieces(&path, PIECE_BYTES).unwrap(), None, "{name}");
+            assert_eq!(
+                read_in_pieces(&path, PIECE_BYTES, &mut |_| {}).unwrap(),
+                None,
+                "{name}"
+            );
         }
         let comment = format!("comment {}\n", "x".repeat(HEAD_BYTES));
         let (file, _) = binary_file(
@@ -290,7 +329,10 @@ mod tests {
         );
         let path = temp("long_header.ply");
         std::fs::write(&path, file).unwrap();
-        assert_eq!(read_in_pieces(&path, PIECE_BYTES).unwrap(), None);
+        assert_eq!(
+            read_in_pieces(&path, PIECE_BYTES, &mut |_| {}).unwrap(),
+            None
+        );
         assert_eq!(
             crate::io::ply::read_point_cloud(&path).unwrap().positions,
             [[0.0; 3]]

@@ -16,7 +16,7 @@ use crate::demo::{DemoParams, Progress, generate};
 use crate::export::panorama_scene::{PanoramaOptions, write_panorama_scene};
 use crate::io::e57_images::is_embedded_photo;
 use crate::io::project::{AutosaveKey, RecoverableAutosave, load_project};
-use crate::io::scene::{SceneOverrides, load_scene};
+use crate::io::scene::{SceneOverrides, load_scene_reporting};
 use crate::model::{Project, Scene, SceneSource};
 use crate::ui::jobs::thumbnails::cached_thumbnails;
 use crate::ui::propagate_panel::GrowthControls;
@@ -253,7 +253,10 @@ fn load_scene_at(
     report: &mut dyn FnMut(&str, f32),
 ) -> Result<LoadedScene, String> {
     report("reading the scene", 0.0);
-    let mut scene = load_scene(path, &SceneOverrides::default()).map_err(|e| e.to_string())?;
+    let mut scene = load_scene_reporting(path, &SceneOverrides::default(), &mut |f| {
+        report("reading the point cloud", f);
+    })
+    .map_err(|e| e.to_string())?;
     let scan_alone = scene.images.iter().all(|i| is_embedded_photo(&i.path));
     if scan_alone && !scene.stations.is_empty() {
         scene = panorama_scene(&scene, path, report)?;
@@ -303,7 +306,10 @@ fn panorama_scene(
         .map_err(|e| format!("making the panoramas of {}: {e}", path.display()))?;
     }
     report("reading the panoramas", 1.0);
-    let mut scene = load_scene(&dir, &SceneOverrides::default()).map_err(|e| e.to_string())?;
+    let mut scene = load_scene_reporting(&dir, &SceneOverrides::default(), &mut |f| {
+        report("reading the panoramas' point cloud", f);
+    })
+    .map_err(|e| e.to_string())?;
     scene.name.clone_from(&scan.name);
     scene.stations.clone_from(&scan.stations);
     Ok(scene)
