@@ -11,10 +11,11 @@
 //! 3. colour, by [`GrowingParams::colour`] (skipped when the cloud has no colours):
 //!    - [`ColourRule::Contrast`] (the default, SPEC §4.4 c): the candidate's colour is
 //!      closer to the seed patch it grows from than to what surrounds that patch — the
-//!      points the photos' evidence blocks and the other classes' trusted seeds
-//!      ([`colour_model`], [`patches`]). Projected labels growth does not trust (a small
-//!      margin over the other votes, or seen only near mask borders) are judged the same
-//!      way first, and reopened when their colour speaks against their class;
+//!      points the photos' evidence blocks and the other classes' trusted seeds — and
+//!      than to such points over the whole cloud ([`colour_model`], [`patches`]).
+//!      Projected labels growth does not trust (a small margin over the other votes, or
+//!      seen only near mask borders) are judged against the surround first, and reopened
+//!      when their colour speaks against their class;
 //!    - [`ColourRule::Threshold`] (seed 002's rule): the CIE76 ΔE*ab between the
 //!      candidate's colour and the class colour (the running mean of its members in
 //!      CIELAB) is at most the class's threshold: `max_delta_e`, raised for textured
