@@ -23,32 +23,57 @@ pub const TILT_MASK: u32 = (1 << TILT_BITS) - 1;
 /// Largest tangent coded (88°): more grazing views count as this.
 pub const TAN_MAX: f32 = 32.0;
 
+/// Equal slices of the cosine's range [0, 1] with a code each: the codes' limits lie at
+/// least 0.0019 apart (closest at grazing angles), so a slice of 1/1024 holds at most one.
+const SLICES: usize = 1024;
+
 /// The tangent of every code, and the cosines at which the codes change: the tilt is
 /// coded for every point splatted and tested, where a logarithm and an exponential each
-/// would cost more than the rest of the test.
+/// would cost more than the rest of the test, and a search among the limits a fifth of
+/// the mapping.
 struct Codes {
     tan: [f32; 1 << TILT_BITS],
     /// `cos_limits[k]`: the cosine between codes `k` and `k + 1` (decreasing).
     cos_limits: [f32; TILT_MASK as usize],
+    /// `slice_codes[s]`: the code at the top of slice `s`, the cosine `(s + 1) / SLICES`
+    /// (the number of limits above it).
+    slice_codes: [u8; SLICES],
 }
 
 static CODES: LazyLock<Codes> = LazyLock::new(|| {
     let step = TAN_MAX.ln_1p() / TILT_MASK as f32;
     let tan_at = |code: f32| (code * step).exp_m1();
+    let cos_limits: [f32; TILT_MASK as usize] =
+        std::array::from_fn(|k| 1.0 / tan_at(k as f32 + 0.5).hypot(1.0));
+    let slice_codes = std::array::from_fn(|s| {
+        let top = (s + 1) as f32 / SLICES as f32;
+        cos_limits.iter().filter(|&&limit| limit > top).count() as u8
+    });
     Codes {
         tan: std::array::from_fn(|k| tan_at(k as f32)),
-        cos_limits: std::array::from_fn(|k| 1.0 / tan_at(k as f32 + 0.5).hypot(1.0)),
+        cos_limits,
+        slice_codes,
     }
 });
 
 /// The code of a point whose normal makes `|cos θ| = cos` with its viewing ray (1 when it
 /// has no normal: treated as seen head-on): `round(63 · ln(1 + tan θ) / ln(1 + TAN_MAX))`,
-/// found among the codes' limits.
+/// the number of the codes' limits above `cos`: its slice's code, or the next when the
+/// one limit the slice may hold is above it too.
 #[inline]
 pub fn tan_code(cos: f32) -> u32 {
     let cos = cos.abs();
-    // NaN (a broken normal) is below no limit: code 0, head-on.
-    CODES.cos_limits.partition_point(|&limit| cos < limit) as u32
+    if cos.is_nan() {
+        // A broken normal: head-on.
+        return 0;
+    }
+    let codes = &*CODES;
+    let slice = ((cos * SLICES as f32) as usize).min(SLICES - 1);
+    let code = usize::from(codes.slice_codes[slice]);
+    match codes.cos_limits.get(code) {
+        Some(&limit) if cos < limit => code as u32 + 1,
+        _ => code as u32,
+    }
 }
 
 /// The tangent a code stands for.
@@ -99,6 +124,22 @@ mod tests {
                 "cos {cos}: code {code}, exact {exact}"
             );
         }
+        // Every cosine, on a grid far finer than the slices and on each limit and its
+        // neighbours, gets the number of limits above it.
+        let limits = &CODES.cos_limits;
+        let above = |cos: f32| limits.iter().filter(|&&l| cos < l).count() as u32;
+        let on_limits = limits.iter().flat_map(|&l| {
+            [
+                l,
+                f32::from_bits(l.to_bits() - 1),
+                f32::from_bits(l.to_bits() + 1),
+            ]
+        });
+        for cos in (0..=200_000).map(|i| i as f32 / 200_000.0).chain(on_limits) {
+            assert_eq!(tan_code(cos), above(cos), "cos {cos}");
+            assert_eq!(tan_code(-cos), above(cos), "cos {}", -cos);
+        }
+        assert_eq!(tan_code(1.5), 0, "an unnormalized normal's cosine above 1");
         assert_eq!(tan_code(0.0), TILT_MASK, "edge-on is the largest code");
         assert_eq!(tan_code(f32::NAN), 0, "a broken normal counts as head-on");
         assert_eq!(tan_code(1.0), 0);
