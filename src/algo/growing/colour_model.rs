@@ -32,6 +32,10 @@ pub const LIKELIHOOD_RATIO: f32 = 4.0;
 /// class sits within ΔE 10 of some of them.
 pub const ELSEWHERE_RATIO: f32 = 1.0;
 
+/// Room left for rounding when a likelihood ratio is decided from the bounds of its log
+/// densities.
+const BOUND_SLACK: f32 = 1e-3;
+
 /// Largest distance to a class centre, in that centre's standard deviations.
 pub const REACH: f32 = 3.0;
 
@@ -137,12 +141,25 @@ impl ColourModel {
     /// The log density of `lab` under the mixture.
     pub fn log_density(&self, lab: Lab) -> f32 {
         // log Σ exp(terms), taken around the largest term.
-        let terms = self
-            .centres
+        let max = self.largest_term(lab);
+        max + self.terms(lab).map(|t| (t - max).exp()).sum::<f32>().ln()
+    }
+
+    /// Each centre's log density term at `lab`.
+    fn terms(&self, lab: Lab) -> impl Iterator<Item = f32> + Clone + '_ {
+        self.centres
             .iter()
-            .map(|c| c.log_norm - delta_e76_squared(lab, c.mean) / (2.0 * c.var));
-        let max = terms.clone().fold(f32::NEG_INFINITY, f32::max);
-        max + terms.map(|t| (t - max).exp()).sum::<f32>().ln()
+            .map(move |c| c.log_norm - delta_e76_squared(lab, c.mean) / (2.0 * c.var))
+    }
+
+    /// The largest term: the log density lies between it and it plus `ln(centres)`.
+    fn largest_term(&self, lab: Lab) -> f32 {
+        self.terms(lab).fold(f32::NEG_INFINITY, f32::max)
+    }
+
+    /// `ln(centres)`: how far the log density can lie above its largest term.
+    fn spread(&self) -> f32 {
+        (self.centres.len() as f32).ln()
     }
 
     /// The squared distance from `lab` to the nearest centre in that centre's standard
@@ -201,10 +218,21 @@ impl ClassColour {
         if beyond(m2, REACH * REACH) {
             return None;
         }
-        let own = self.class.log_density(lab);
+        // Each log density lies within its largest term and that plus `ln(centres)`: most
+        // candidates are decided from those bounds, without an exponential or a logarithm,
+        // and the rest from the densities themselves (the same decision either way).
+        let own_max = self.class.largest_term(lab);
+        let own = std::cell::OnceCell::new();
         let outdone = |other: &Option<ColourModel>, min_log_ratio: f32| {
             other.as_ref().is_some_and(|o| {
-                let ratio = own - o.log_density(lab);
+                let other_max = o.largest_term(lab);
+                if own_max - (other_max + o.spread()) >= min_log_ratio + BOUND_SLACK {
+                    return false;
+                }
+                if own_max + self.class.spread() - other_max < min_log_ratio - BOUND_SLACK {
+                    return true;
+                }
+                let ratio = *own.get_or_init(|| self.class.log_density(lab)) - o.log_density(lab);
                 ratio.is_nan() || ratio < min_log_ratio
             })
         };
@@ -369,6 +397,51 @@ mod tests {
             passing(&criterion, &own)
         );
         assert!(!criterion.contradicts(far_stone));
+    }
+
+    /// Deciding from the bounds of the log densities gives the decisions of the densities
+    /// themselves, for colours spread over and between the three models.
+    #[test]
+    fn judging_from_bounds_decides_as_the_densities_do() {
+        let mut rng = SplitMix64::new(8);
+        let (stone, far_stone, lichen) = ([55.0, 0.0, 2.0], [54.0, 1.0, 11.0], [50.0, -6.0, 12.0]);
+        let class = ColourModel::fit(
+            &[
+                cloud_of(lichen, 3.0, 400, &mut rng),
+                cloud_of(far_stone, 2.0, 100, &mut rng),
+            ]
+            .concat(),
+        )
+        .unwrap();
+        let surround = ColourModel::fit(&cloud_of(stone, 2.0, 800, &mut rng)).unwrap();
+        let elsewhere = ColourModel::fit(
+            &[
+                cloud_of(stone, 3.0, 600, &mut rng),
+                cloud_of(far_stone, 1.5, 600, &mut rng),
+            ]
+            .concat(),
+        )
+        .unwrap();
+        let criterion = ClassColour::new(
+            class.clone(),
+            Some(surround.clone()),
+            Some(elsewhere.clone()),
+        );
+        let exact = |lab: Lab| {
+            let own = class.log_density(lab);
+            !beyond(class.mahalanobis2(lab), REACH * REACH)
+                && own - surround.log_density(lab) >= LIKELIHOOD_RATIO.ln()
+                && own - elsewhere.log_density(lab) >= ELSEWHERE_RATIO.ln()
+        };
+        let mut passed = 0;
+        for lab in cloud_of([52.0, -3.0, 8.0], 6.0, 20_000, &mut rng) {
+            assert_eq!(criterion.judge(lab).is_some(), exact(lab), "{lab:?}");
+            passed += usize::from(exact(lab));
+        }
+        assert!(
+            (1000..19_000).contains(&passed),
+            "both decisions are met: {passed}"
+        );
     }
 
     /// A textured class of two tones keeps both as centres; a colour far from both
