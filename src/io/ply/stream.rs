@@ -90,7 +90,8 @@ fn read_in_pieces(
     };
     // The origin pass, when there is one, is half of the work the progress counts.
     let passes = if plan.xyz_needs_origin() { 2 } else { 1 };
-    let total = (element.count * passes).max(1) as f32;
+    let total = (element.count * passes).max(1) as f64;
+    let share = |rows: usize| (rows as f64 / total) as f32;
     if passes == 2 {
         let mut bounds = NO_BOUNDS;
         let mut buffer = Vec::new();
@@ -98,12 +99,12 @@ fn read_in_pieces(
             let end = rows.end;
             pieces.read(rows, &mut buffer).map_err(io)?;
             bounds = merge_bounds(bounds, plan.bounds(&buffer));
-            progress(end as f32 / total);
+            progress(share(end));
         }
         plan.set_origin(bounds);
     }
-    let done_before = (element.count * (passes - 1)) as f32;
-    let mut decoded = |end: usize| progress((done_before + end as f32) / total);
+    let done_before = element.count * (passes - 1);
+    let mut decoded = |end: usize| progress(share(done_before + end));
     let mut cloud = plan.empty_cloud(element);
     decode(&pieces, &plan, element, &mut cloud, &mut decoded).map_err(|e| match e {
         PieceError::Io(e) => io(e),
