@@ -71,6 +71,8 @@ struct Centre {
 #[derive(Clone, Debug, PartialEq)]
 pub struct ColourModel {
     centres: Vec<Centre>,
+    /// `ln(centres)`: how far the log density can lie above its largest term.
+    spread: f32,
 }
 
 impl ColourModel {
@@ -120,7 +122,7 @@ impl ColourModel {
         }
         let members = assign(&means);
         let total = samples.len() as f32;
-        let centres = means
+        let centres: Vec<Centre> = means
             .iter()
             .zip(&members)
             .map(|(&mean, m)| {
@@ -135,7 +137,8 @@ impl ColourModel {
                 }
             })
             .collect();
-        Some(Self { centres })
+        let spread = (centres.len() as f32).ln();
+        Some(Self { centres, spread })
     }
 
     /// The log density of `lab` under the mixture.
@@ -155,11 +158,6 @@ impl ColourModel {
     /// The largest term: the log density lies between it and it plus `ln(centres)`.
     fn largest_term(&self, lab: Lab) -> f32 {
         self.terms(lab).fold(f32::NEG_INFINITY, f32::max)
-    }
-
-    /// `ln(centres)`: how far the log density can lie above its largest term.
-    fn spread(&self) -> f32 {
-        (self.centres.len() as f32).ln()
     }
 
     /// The squared distance from `lab` to the nearest centre in that centre's standard
@@ -226,10 +224,10 @@ impl ClassColour {
         let outdone = |other: &Option<ColourModel>, min_log_ratio: f32| {
             other.as_ref().is_some_and(|o| {
                 let other_max = o.largest_term(lab);
-                if own_max - (other_max + o.spread()) >= min_log_ratio + BOUND_SLACK {
+                if own_max - (other_max + o.spread) >= min_log_ratio + BOUND_SLACK {
                     return false;
                 }
-                if own_max + self.class.spread() - other_max < min_log_ratio - BOUND_SLACK {
+                if own_max + self.class.spread - other_max < min_log_ratio - BOUND_SLACK {
                     return true;
                 }
                 let ratio = *own.get_or_init(|| self.class.log_density(lab)) - o.log_density(lab);
