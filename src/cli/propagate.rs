@@ -191,9 +191,15 @@ pub fn run(args: &PropagateArgs) -> anyhow::Result<()> {
             PropagateProgress::Mapping { done, total } => {
                 format!("mapping the masks: image {done} of {total}")
             }
-            PropagateProgress::Wave(wave) => {
-                format!("growing: wave {}, +{} points", wave.wave, wave.added.len())
-            }
+            PropagateProgress::Wave(wave) => match wave.estimate {
+                Some(fraction) => format!(
+                    "growing: wave {}, +{} points, about {:.0} % (forecast from the shrinking waves)",
+                    wave.wave,
+                    wave.added.len(),
+                    fraction * 100.0
+                ),
+                None => format!("growing: wave {}, +{} points", wave.wave, wave.added.len()),
+            },
         });
         bar.tick();
         ControlFlow::Continue(())

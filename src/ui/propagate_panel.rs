@@ -75,6 +75,8 @@ pub struct PropagatePanel {
     pub mapping: Option<(usize, usize)>,
     /// The last wave seen.
     pub wave: usize,
+    /// Estimated fraction of the growth done after the last wave (`None`: none yet).
+    pub estimate: Option<f32>,
     /// Class counts after the last wave.
     pub counts: Vec<(u16, usize)>,
     /// The last finished run's Table 2.
@@ -97,6 +99,20 @@ pub enum PanelAction {
 }
 
 impl PropagatePanel {
+    /// Where growth stands, in words: the wave and the estimated share done. Growth has
+    /// no known total, so the share is a forecast from the shrinking waves, said to be
+    /// one.
+    pub fn growth_status(&self) -> String {
+        match self.estimate {
+            Some(fraction) => format!(
+                "growing: wave {}, about {:.0} % (forecast from the shrinking waves)",
+                self.wave,
+                fraction * 100.0
+            ),
+            None => format!("growing: wave {}", self.wave),
+        }
+    }
+
     /// Whether a propagation is running.
     pub fn running(&self) -> bool {
         self.job.is_some()
@@ -156,7 +172,14 @@ impl PropagatePanel {
                     .text(format!("mapping the masks: photo {done} of {total}")),
             );
         } else if self.job.is_some() {
-            ui.label(format!("growing: wave {}", self.wave));
+            match self.estimate {
+                Some(fraction) => {
+                    ui.add(egui::ProgressBar::new(fraction).text(self.growth_status()));
+                }
+                None => {
+                    ui.label(self.growth_status());
+                }
+            }
             for (class, count) in &self.counts {
                 let name = labels.get(*class).map_or("?", |c| c.name.as_str());
                 ui.label(format!("  {name}: {count} points"));

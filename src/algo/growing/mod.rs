@@ -54,6 +54,7 @@
 
 mod class_colours;
 pub mod colour_model;
+mod forecast;
 mod gaps;
 mod members;
 mod patches;
@@ -69,6 +70,8 @@ use crate::model::{LabelSource, PointLabels};
 use crate::util::bitset::BitSet;
 use crate::util::packed_normal::PackedNormal;
 use crate::util::scatter;
+
+use forecast::GrowthForecast;
 
 /// Which normal the criteria compare a candidate with.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -224,6 +227,9 @@ pub struct WaveProgress<'a> {
     /// Every point's labels after this wave (the classes of `added`, and on wave 1 the
     /// projected labels the growth started from), for live display.
     pub labels: &'a PointLabels,
+    /// Estimated fraction of the growth done (forecast from the shrinking waves; `None` while no
+    /// estimate can be made), for a progress bar.
+    pub estimate: Option<f32>,
 }
 
 /// The outcome of growing.
@@ -314,6 +320,9 @@ pub fn grow_regions(
         ..GrowingResult::default()
     };
     let (mut added, mut added_points) = (Vec::new(), Vec::new());
+    // Without colours the wave limit is where growth ends; otherwise it is a safety stop
+    // far beyond real growth and says nothing about progress.
+    let mut forecast = GrowthForecast::new(colourless.then_some(max_waves));
     loop {
         state.expand(index, params, &mut added);
         if added.is_empty() {
@@ -341,6 +350,7 @@ pub fn grow_regions(
             added: &added_points,
             class_counts: &result.class_counts,
             labels,
+            estimate: forecast.observe(added.len()),
         };
         if progress(&report).is_break() {
             result.cancelled = true;

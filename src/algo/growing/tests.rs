@@ -619,3 +619,39 @@ fn waves_match_the_naive_rule() {
         }
     }
 }
+
+#[test]
+fn waves_carry_a_rising_estimate_of_the_growth_done() {
+    // Two seeds on the crease's floor: the waves widen as rings, then shrink once the
+    // classes meet each other, the floor's edges and the crease.
+    let (scene, _) = crease(&mut SplitMix64::new(5));
+    let mut labels = PointLabels::unlabeled(scene.positions.len());
+    scene.seed(&mut labels, [0.2, 0.2, 0.0], 0.02, 2);
+    scene.seed(&mut labels, [0.8, 0.4, 0.0], 0.02, 3);
+    let mut waves = Vec::new();
+    let result = grow_regions(
+        &scene.index(),
+        &scene.input(),
+        &mut labels,
+        &params(),
+        |w| {
+            waves.push((w.added.len(), w.estimate));
+            ControlFlow::Continue(())
+        },
+    )
+    .unwrap();
+    let given: Vec<(f32, f32)> = waves
+        .iter()
+        .scan(0, |done, &(added, estimate)| {
+            *done += added;
+            Some((*done as f32 / result.grown as f32, estimate))
+        })
+        .filter_map(|(truth, estimate)| estimate.map(|e| (truth, e)))
+        .collect();
+    assert!(!given.is_empty(), "no estimate in {} waves", waves.len());
+    assert!(given.windows(2).all(|w| w[1].1 >= w[0].1), "{given:?}");
+    assert!(given.iter().all(|&(_, e)| e > 0.0 && e < 1.0), "{given:?}");
+    // By the last wave the forecast knows growth is nearly over.
+    let (_, last) = given[given.len() - 1];
+    assert!(last > 0.8, "last estimate {last}");
+}

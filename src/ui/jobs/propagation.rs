@@ -83,6 +83,8 @@ pub enum PropagationMessage {
         changed: Vec<(u32, u16)>,
         /// Members per class after the wave, `(class, count)`.
         class_counts: Vec<(u16, usize)>,
+        /// Estimated fraction of the growth done (`None`: no estimate yet).
+        estimate: Option<f32>,
     },
     /// Propagation ended: the final labels and report, or why it failed.
     Done(Result<Box<(PointLabels, PropagateReport)>, String>),
@@ -195,6 +197,7 @@ fn run(
                     .iter()
                     .map(|c| (c.class, c.points))
                     .collect(),
+                estimate: wave.estimate,
             });
             if let Some(rest) = input.min_wave.checked_sub(last.elapsed()) {
                 std::thread::sleep(rest);

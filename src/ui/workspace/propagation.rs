@@ -24,8 +24,9 @@ pub struct Propagation {
 enum Progress {
     /// `done` of `total` photos' masks mapped.
     Mapping(usize, usize),
-    /// The preview's labels in these ranges changed (wave number).
-    Wave(Vec<Range<usize>>, usize),
+    /// The preview's labels in these ranges changed (where growth stands, for the status
+    /// bar).
+    Wave(Vec<Range<usize>>, String),
     /// The run ended (its labels and report, or why it failed).
     Done(Result<Box<(PointLabels, PropagateReport)>, String>),
     /// The worker stopped without a word.
@@ -75,6 +76,7 @@ impl Propagation {
         self.preview = Some(seed);
         self.panel.job = Some(job);
         self.panel.wave = 0;
+        self.panel.estimate = None;
         self.panel.mapping = None;
         self.panel.counts.clear();
         self.panel.error = None;
@@ -104,6 +106,7 @@ impl Propagation {
                 wave,
                 changed,
                 class_counts,
+                estimate,
             } => {
                 let mut runs = Vec::new();
                 if let Some(preview) = self.preview.as_mut() {
@@ -119,8 +122,9 @@ impl Propagation {
                 }
                 self.panel.mapping = None;
                 self.panel.wave = wave;
+                self.panel.estimate = estimate;
                 self.panel.counts = class_counts;
-                Progress::Wave(runs, wave)
+                Progress::Wave(runs, self.panel.growth_status())
             }
             PropagationMessage::Done(result) => {
                 self.panel.job = None;
@@ -180,9 +184,9 @@ impl Workspace {
                 Progress::Mapping(done, total) => {
                     self.status = format!("mapping the masks: photo {done} of {total}");
                 }
-                Progress::Wave(runs, wave) => {
+                Progress::Wave(runs, status) => {
                     self.view3d.labels_changed_in(runs);
-                    self.status = format!("growing: wave {wave}");
+                    self.status = status;
                     self.photo.overlay_dirty |= self.segmentation.tools.show_points;
                 }
                 Progress::Done(Ok(done)) => {
