@@ -134,8 +134,11 @@ pub fn write_las(path: &Path, cloud: &PointCloud, labels: &LabelSet) -> Result<(
 
     write_atomically(path, |out| {
         let file = out.get_ref().try_clone()?;
-        let mut writer =
-            las::Writer::new(BufWriter::new(file), header).map_err(std::io::Error::other)?;
+        // Points go one at a time, which the parallel LAZ compressor only buffers: on 8 M
+        // points it wrote in 4.7 s against the serial one's 3.3 s.
+        let options = las::WriterOptions::default().with_laz_parallelism(las::LazParallelism::No);
+        let mut writer = las::Writer::with_options(BufWriter::new(file), header, options)
+            .map_err(std::io::Error::other)?;
         let result = (0..n)
             .try_for_each(|i| writer.write_point(point(i)?))
             .and_then(|()| writer.close());
