@@ -1,9 +1,11 @@
 //! Opening a real-size scene in the app and orbiting it, through the real app in an
 //! egui_kittest harness on wgpu (lavapipe without a GPU): when each loading stage starts,
-//! when the workspace and its first picture appear, when the photo on screen is decoded,
-//! the cloud is on the GPU, the 3D view draws by its octree, the strip's thumbnails are
-//! made and the photo's pixel map (with the cloud's point spacing) is built; then the frame times of 40 orbiting frames (app, render and read-back of the
-//! 1600 × 1000 window) and the peak resident memory.
+//! when the sample of the cloud being read is first drawn, when the workspace and its
+//! first picture appear, when the photo on screen is decoded, the cloud is on the GPU,
+//! the 3D view draws by its octree, the strip's thumbnails are made and the photo's pixel
+//! map (with the cloud's point spacing) is built; then the frame times of 40 orbiting
+//! frames (app, render and read-back of the 1600 × 1000 window) and the peak resident
+//! memory.
 //!
 //! `ASHLAR_BENCH_SCENE=DIR cargo bench --features ui-tests --bench app_open` (e.g. a scene
 //! of `ashlar demo --headless --points 50000000 --images 100 --size 5472x3648`); without it,
@@ -37,12 +39,21 @@ fn main() {
         .build_eframe(move |cc| AshlarApp::new(cc, options));
     let at = |start: Instant| start.elapsed().as_secs_f64();
     let mut stage = String::new();
+    let mut previewed = false;
     while harness.state().workspace().is_none() {
         if let Some(now) = harness.state().loading_stage()
             && now != stage
         {
             stage = now.to_owned();
             println!("{:8.1} s  loading: {stage}", at(start));
+        }
+        if !previewed && let Some(points) = harness.state().loading_preview_points() {
+            previewed = true;
+            harness.render().expect("render");
+            println!(
+                "{:8.1} s  first picture of the cloud being read ({points} points of its sample)",
+                at(start)
+            );
         }
         harness.step();
         std::thread::sleep(Duration::from_millis(20));

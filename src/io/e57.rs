@@ -15,8 +15,9 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
-use super::FormatError;
 use super::e57_images::EmbeddedImages;
+use super::read_listener::{preview_stride, sampled};
+use super::{FormatError, ReadListener};
 use crate::model::{PointCloud, Pose, ScanGrid, ScanStation};
 
 /// The grey of a point in a cloud where some scans have colour and this one has neither
@@ -54,18 +55,19 @@ pub fn e57_files(dir: &Path) -> Vec<PathBuf> {
 /// Reads `path`: an `.e57` file, or a folder whose `.e57` files are read in name order;
 /// their embedded photos too when `with_photos` (written to the cache as they are read).
 pub fn read_e57(path: &Path, with_photos: bool) -> Result<E57Cloud, FormatError> {
-    read_e57_reporting(path, with_photos, &mut |_| {})
+    read_e57_reporting(path, with_photos, &mut |_: f32| {})
 }
 
 /// Points between two reports of [`read_e57_reporting`].
 const REPORT_POINTS: u64 = 1 << 20;
 
 /// [`read_e57`], telling `progress` the share read (0..=1) every [`REPORT_POINTS`] points
-/// and after each scan: each file counts alike, its scans by their record counts.
+/// and after each scan, with the preview sample of the points read since: each file counts
+/// alike, its scans by their record counts.
 pub fn read_e57_reporting(
     path: &Path,
     with_photos: bool,
-    progress: &mut dyn FnMut(f32),
+    progress: &mut dyn ReadListener,
 ) -> Result<E57Cloud, FormatError> {
     let files = if path.is_dir() {
         e57_files(path)
@@ -79,16 +81,25 @@ pub fn read_e57_reporting(
     let mut skipped = 0u64;
     let mut stations = Vec::new();
     let mut images = EmbeddedImages::default();
+    let (mut stride, mut previewed) = (None, 0);
     for (file_index, file) in files.iter().enumerate() {
         let bad =
             |e: ::e57::Error| FormatError::file(file, format!("not a readable E57 file: {e}"));
         let mut reader = ::e57::E57Reader::from_file(file).map_err(bad)?;
         let scans = reader.pointclouds();
         let records = scans.iter().map(|s| s.records).sum::<u64>().max(1);
+        // The files of a folder are taken to be alike in size: the sample's stride is set
+        // by the first one.
+        let stride = *stride.get_or_insert_with(|| {
+            preview_stride(records as usize * files.len(), progress.preview_budget())
+        });
         let mut read = 0u64;
-        let mut report = |read: u64| {
+        let mut report = |read: u64, progress: &mut dyn ReadListener, sample: &Sample| {
+            if let Some(stride) = stride {
+                sample.hand_over(progress, stride, &mut previewed);
+            }
             let within = read.min(records) as f32 / records as f32;
-            progress((file_index as f32 + within) / files.len() as f32);
+            progress.progress((file_index as f32 + within) / files.len() as f32);
         };
         for (index, scan) in scans.iter().enumerate() {
             let first = world.len();
@@ -97,7 +108,14 @@ pub fn read_e57_reporting(
                 let point = point.map_err(bad)?;
                 read += 1;
                 if read.is_multiple_of(REPORT_POINTS) {
-                    report(read);
+                    report(
+                        read,
+                        progress,
+                        &Sample {
+                            world: &world,
+                            colours: &colours,
+                        },
+                    );
                 }
                 let ::e57::CartesianCoordinate::Valid { x, y, z } = point.cartesian else {
                     skipped += 1;
@@ -111,7 +129,14 @@ pub fn read_e57_reporting(
                         .map(|c| [channel(c.red), channel(c.green), channel(c.blue)]),
                 );
             }
-            report(read);
+            report(
+                read,
+                progress,
+                &Sample {
+                    world: &world,
+                    colours: &colours,
+                },
+            );
             let name = station_name(file, scan, index, scans.len());
             stations.push(ScanStation {
                 name: unique_name(&stations, name),
@@ -145,6 +170,29 @@ pub fn read_e57_reporting(
         stations,
         images,
     })
+}
+
+/// The points read so far, for the preview.
+struct Sample<'a> {
+    world: &'a [[f64; 3]],
+    colours: &'a [Option<[u8; 3]>],
+}
+
+impl Sample<'_> {
+    /// Hands `listener` the sample among the points after `previewed`, which moves to the
+    /// end.
+    fn hand_over(&self, listener: &mut dyn ReadListener, stride: usize, previewed: &mut usize) {
+        let (world, colours): (Vec<[f64; 3]>, Vec<Option<[u8; 3]>>) =
+            sampled(*previewed..self.world.len(), stride)
+                .map(|i| (self.world[i], self.colours[i]))
+                .unzip();
+        *previewed = self.world.len();
+        if world.is_empty() {
+            return;
+        }
+        let colours: Option<Vec<[u8; 3]>> = colours.into_iter().collect();
+        listener.preview(&world, colours.as_deref());
+    }
 }
 
 /// The scan's own name, else the file stem (with the scan's number when the file holds

@@ -28,6 +28,7 @@ pub mod photo;
 pub mod pixel_index;
 pub mod ply;
 pub mod project;
+pub mod read_listener;
 pub mod realitycapture;
 pub mod scene;
 pub mod summary_csv;
@@ -41,6 +42,7 @@ pub use cameras_json::{read_cameras_json, write_cameras_json};
 pub use colmap::{read_colmap, write_colmap_text};
 pub use error::{FormatError, Location};
 pub use metashape::read_metashape_xml;
+pub use read_listener::ReadListener;
 
 use crate::model::{LabelSet, Mesh, PointCloud};
 
@@ -55,15 +57,16 @@ pub fn extension(path: &Path) -> String {
 /// Reads a point cloud (PLY, LAS, LAZ, E57); LAS classification codes map back to classes of
 /// `labels`.
 pub fn read_point_cloud(path: &Path, labels: &LabelSet) -> Result<PointCloud, FormatError> {
-    read_point_cloud_reporting(path, labels, &mut |_| {})
+    read_point_cloud_reporting(path, labels, &mut |_: f32| {})
 }
 
-/// [`read_point_cloud`], telling `progress` the share of the cloud read (0..=1) as it goes,
-/// for the loading screen of a cloud of tens of millions of points.
+/// [`read_point_cloud`], telling `progress` the share of the cloud read (0..=1) as it goes
+/// and handing it the preview sample it asks for ([`ReadListener`]), for the loading
+/// screen of a cloud of tens of millions of points.
 pub fn read_point_cloud_reporting(
     path: &Path,
     labels: &LabelSet,
-    progress: &mut dyn FnMut(f32),
+    progress: &mut dyn ReadListener,
 ) -> Result<PointCloud, FormatError> {
     match extension(path).as_str() {
         "ply" => ply::read_point_cloud_reporting(path, progress),

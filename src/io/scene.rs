@@ -24,7 +24,7 @@ use serde::Deserialize;
 
 use super::cameras::{CalibratedImage, read_cameras};
 use super::image_lookup::ImageFolder;
-use super::{FormatError, read_mesh, read_point_cloud_reporting};
+use super::{FormatError, ReadListener, read_mesh, read_point_cloud_reporting};
 use crate::model::{LabelSet, PixelGrid, Scene, SceneImage};
 
 /// Parts given on the command line that replace the detected ones.
@@ -90,15 +90,16 @@ struct Manifest {
 
 /// Loads the scene at `path` (folder or scene.json) with overrides applied.
 pub fn load_scene(path: &Path, overrides: &SceneOverrides) -> Result<Scene, FormatError> {
-    load_scene_reporting(path, overrides, &mut |_| {})
+    load_scene_reporting(path, overrides, &mut |_: f32| {})
 }
 
 /// [`load_scene`], telling `cloud_progress` the share of the point cloud read (0..=1) as
-/// it is read: the longest part of opening a real-size scene.
+/// it is read, the longest part of opening a real-size scene, and handing it the preview
+/// sample it asks for ([`ReadListener`]).
 pub fn load_scene_reporting(
     path: &Path,
     overrides: &SceneOverrides,
-    cloud_progress: &mut dyn FnMut(f32),
+    cloud_progress: &mut dyn ReadListener,
 ) -> Result<Scene, FormatError> {
     let mut parts = match detect_scene(path) {
         Ok(parts) => parts,
@@ -395,7 +396,7 @@ fn apply_overrides(parts: &mut SceneParts, overrides: &SceneOverrides) {
 fn read_parts(
     source: &Path,
     parts: &SceneParts,
-    cloud_progress: &mut dyn FnMut(f32),
+    cloud_progress: &mut dyn ReadListener,
 ) -> Result<Scene, FormatError> {
     let labels = match &parts.labels {
         Some(path) => read_label_set(path)?,

@@ -10,6 +10,7 @@ use crate::io::project::{Autosave, RecoverableAutosave};
 
 use super::help;
 use super::jobs::loading::{LoadJob, LoadMessage, OpenRequest, demo_cache_dir};
+use super::load_preview::LoadPreview;
 use super::shortcuts::{Action, SHORTCUTS};
 use super::start_screen::{self, StartChoice};
 use super::state::settings::Settings;
@@ -66,6 +67,8 @@ enum Screen {
         job: LoadJob,
         stage: String,
         fraction: f32,
+        /// The cloud read so far, once the reader has sent a sample.
+        preview: Option<Box<LoadPreview>>,
     },
     Workspace(Box<Workspace>),
 }
@@ -135,6 +138,18 @@ impl AshlarApp {
         }
     }
 
+    /// Points of the cloud's sample drawn on the loading screen while the cloud is read
+    /// (`None`: no sample on the GPU yet, or no loading screen).
+    pub fn loading_preview_points(&self) -> Option<usize> {
+        match &self.screen {
+            Screen::Loading {
+                preview: Some(preview),
+                ..
+            } => preview.points_drawn(),
+            _ => None,
+        }
+    }
+
     /// The workspace, mutably.
     pub fn workspace_mut(&mut self) -> Option<&mut Workspace> {
         match &mut self.screen {
@@ -152,6 +167,7 @@ impl AshlarApp {
                     stage: format!("opening {}", request.describe()),
                     fraction: 0.0,
                     job,
+                    preview: None,
                 };
             }
             Err(e) => {
@@ -188,6 +204,7 @@ impl AshlarApp {
             job,
             stage,
             fraction,
+            preview,
         } = &mut self.screen
         else {
             return;
@@ -202,6 +219,12 @@ impl AshlarApp {
                     *stage = s;
                     *fraction = f;
                 }
+                LoadMessage::Preview(scene) => match preview {
+                    Some(preview) => preview.offer(scene),
+                    None => {
+                        *preview = Some(Box::new(LoadPreview::new(scene, self.gpu.clone(), ctx)));
+                    }
+                },
                 LoadMessage::Done(loaded) => finished = Some(Ok(loaded)),
                 LoadMessage::Failed(e) => finished = Some(Err(e)),
             }
@@ -507,6 +530,12 @@ impl AshlarApp {
                     choice = start_screen::ui(ui, &recent, &recoverable, error.as_deref());
                 });
             }
+            Screen::Loading {
+                stage,
+                fraction,
+                preview: Some(preview),
+                ..
+            } => preview.ui(ui, stage, *fraction, self.gpu.clone()),
             Screen::Loading {
                 stage, fraction, ..
             } => {

@@ -13,6 +13,7 @@ mod help;
 pub mod image_strip;
 pub mod image_view;
 pub mod jobs;
+pub mod load_preview;
 pub mod palette;
 pub mod propagate_panel;
 pub mod shortcuts;

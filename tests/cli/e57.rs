@@ -279,6 +279,33 @@ fn a_folder_of_e57_files_is_one_scene_of_all_their_scans() {
     let cloud = scene.cloud.unwrap();
     assert_eq!(cloud.len(), 3000);
     check_cloud(&first, &expected, 1);
+
+    // The preview sample the app draws while the scans are read: every stride-th point
+    // of the two files, in world coordinates.
+    struct Preview(Vec<[f64; 3]>);
+    impl ashlar::io::ReadListener for Preview {
+        fn progress(&mut self, _: f32) {}
+        fn preview_budget(&self) -> usize {
+            100
+        }
+        fn preview(&mut self, world: &[[f64; 3]], _: Option<&[[u8; 3]]>) {
+            self.0.extend_from_slice(world);
+        }
+    }
+    let mut preview = Preview(Vec::new());
+    ashlar::io::scene::load_scene_reporting(
+        &dir.path("scans"),
+        &ashlar::io::scene::SceneOverrides::default(),
+        &mut preview,
+    )
+    .unwrap();
+    let stride = 3000usize.div_ceil(100);
+    assert_eq!(preview.0.len(), 3000usize.div_ceil(stride));
+    for (k, p) in preview.0.iter().enumerate() {
+        let truth = cloud.world_position(k * stride);
+        let gap = (nalgebra::Vector3::from(*p) - truth).amax();
+        assert!(gap < 1e-4, "point {}: {p:?} vs {truth}", k * stride);
+    }
 }
 
 #[test]

@@ -8,6 +8,8 @@ use super::extra_bytes::{self, ExtraDim, ScalarType};
 use super::header_check;
 use super::{CLASSIFICATION, CONFIDENCE, INSTANCE, INTENSITY, SOURCE};
 use crate::io::FormatError;
+use crate::io::ReadListener;
+use crate::io::read_listener::{preview_stride, sampled};
 use crate::model::cloud::choose_origin;
 use crate::model::labels::class_id;
 use crate::model::{ExtraProperty, LabelSet, LabelSource, PointCloud, PointLabels, ScalarArray};
@@ -59,7 +61,7 @@ fn check_bounds(
 /// Reads a LAS 1.0–1.4 or LAZ file; classification codes become class ids of `labels`
 /// (see the module docs for codes no class claims).
 pub fn read_las(path: &Path, labels: &LabelSet) -> Result<PointCloud, FormatError> {
-    read_las_reporting(path, labels, &mut |_| {})
+    read_las_reporting(path, labels, &mut |_: f32| {})
 }
 
 /// Points decoded per batch of [`read_las_reporting`]: the progress moves every 1 M points
@@ -67,11 +69,11 @@ pub fn read_las(path: &Path, labels: &LabelSet) -> Result<PointCloud, FormatErro
 const BATCH_POINTS: u64 = 1 << 20;
 
 /// [`read_las`], telling `progress` the share of the points read (0..=1) after each batch
-/// of [`BATCH_POINTS`].
+/// of [`BATCH_POINTS`], with the batch's preview sample.
 pub fn read_las_reporting(
     path: &Path,
     labels: &LabelSet,
-    progress: &mut dyn FnMut(f32),
+    progress: &mut dyn ReadListener,
 ) -> Result<PointCloud, FormatError> {
     read_in_batches(path, labels, BATCH_POINTS, progress)
 }
@@ -81,7 +83,7 @@ pub(super) fn read_in_batches(
     path: &Path,
     labels: &LabelSet,
     batch: u64,
-    progress: &mut dyn FnMut(f32),
+    progress: &mut dyn ReadListener,
 ) -> Result<PointCloud, FormatError> {
     let file_len = header_check::check(path)?;
     let las_error = |e| header_check::from_las(path, file_len, e);
@@ -195,7 +197,7 @@ pub(super) fn read_in_batches(
 fn read_records(
     reader: &mut las::Reader,
     batch: u64,
-    progress: &mut dyn FnMut(f32),
+    progress: &mut dyn ReadListener,
 ) -> las::Result<las::PointData> {
     let expected = reader.header().number_of_points();
     let record_len = reader.header().point_format().len() as usize;
@@ -207,12 +209,38 @@ fn read_records(
             break;
         }
         bytes.extend_from_slice(part.raw_bytes());
+        preview_batch(progress, expected, read, &part);
         read += part.len() as u64;
-        progress(read as f32 / expected as f32);
+        progress.progress(read as f32 / expected as f32);
     }
     las::PointDataBuilder::new()
         .for_header(reader.header())
         .build_from_bytes(bytes)
+}
+
+/// Hands `listener` the preview sample of `part`, the batch of points from `first` of a
+/// file of `total`. Colours are scaled by the batch's own range (8 or 16 bits).
+fn preview_batch(listener: &mut dyn ReadListener, total: u64, first: u64, part: &las::PointData) {
+    let (total, first) = (total as usize, first as usize);
+    let Some(stride) = preview_stride(total, listener.preview_budget()) else {
+        return;
+    };
+    let Some(start) = sampled(first..first + part.len(), stride).next() else {
+        return;
+    };
+    let skip = start - first;
+    let world: Vec<[f64; 3]> = part
+        .x()
+        .zip(part.y())
+        .zip(part.z())
+        .skip(skip)
+        .step_by(stride)
+        .map(|((x, y), z)| [x, y, z])
+        .collect();
+    let colors = part
+        .rgb()
+        .map(|rgb| colors_to_u8(rgb.skip(skip).step_by(stride).collect()));
+    listener.preview(&world, colors.as_deref());
 }
 
 /// The extra dimensions declared by the Extra Bytes VLR, checked against the record size.

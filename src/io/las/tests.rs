@@ -2,6 +2,7 @@ use std::path::PathBuf;
 
 use super::*;
 use crate::io::Location;
+use crate::io::read_listener::tests::Heard;
 use crate::model::labels::class_id::*;
 use crate::model::{ExtraProperty, LabelClass, LabelSet, LabelSource, PointCloud, ScalarArray};
 
@@ -311,5 +312,36 @@ fn batches_give_the_same_cloud_with_rising_progress() {
         assert_eq!(heard.len(), 300usize.div_ceil(7), "{name}");
         assert!(heard.windows(2).all(|w| w[0] < w[1]), "{name}: {heard:?}");
         assert_eq!(heard.last(), Some(&1.0), "{name}");
+    }
+}
+
+/// The preview sample is every stride-th point of the file, whatever the batches, with
+/// its colours: what the app draws while a large LAZ is still being decompressed.
+#[test]
+fn batches_hand_over_every_stride_th_point_for_a_preview() {
+    let (_, cloud) = sample_cloud(300);
+    let labels = LabelSet::heritage_default();
+    for name in ["preview.las", "preview.laz"] {
+        let path = temp(name);
+        write_las(&path, &cloud, &labels).unwrap();
+        let read = read_las(&path, &labels).unwrap();
+        let mut heard = Heard {
+            budget: 40,
+            ..Heard::default()
+        };
+        read::read_in_batches(&path, &labels, 7, &mut heard).unwrap();
+        let stride = 300usize.div_ceil(40);
+        let expected: Vec<usize> = (0..300).step_by(stride).collect();
+        assert_eq!(heard.world.len(), expected.len(), "{name}");
+        for (p, &i) in heard.world.iter().zip(&expected) {
+            let gap = (nalgebra::Vector3::from(*p) - read.world_position(i)).amax();
+            assert!(gap < 1e-4, "{name} point {i}: {p:?}");
+        }
+        let colors = heard.colors.expect("the file has colours");
+        let truth = read.colors.as_ref().unwrap();
+        assert!(
+            expected.iter().zip(&colors).all(|(&i, c)| *c == truth[i]),
+            "{name}"
+        );
     }
 }

@@ -61,14 +61,15 @@ const UV_NAMES: [[&str; 2]; 3] = [["s", "t"], ["u", "v"], ["texture_u", "texture
 
 /// Reads the `vertex` element of a PLY file as a point cloud (other elements are skipped).
 pub fn read_point_cloud(path: &Path) -> Result<PointCloud, FormatError> {
-    read_point_cloud_reporting(path, &mut |_| {})
+    read_point_cloud_reporting(path, &mut |_: f32| {})
 }
 
 /// [`read_point_cloud`], telling `progress` the share of the cloud read (0..=1) as it
-/// goes: after each piece of a binary file, at the end for the others.
+/// goes: after each piece of a binary file (with the preview sample of the piece), at the
+/// end for the others.
 pub fn read_point_cloud_reporting(
     path: &Path,
-    progress: &mut dyn FnMut(f32),
+    progress: &mut dyn crate::io::ReadListener,
 ) -> Result<PointCloud, FormatError> {
     #[cfg(unix)]
     if let Some(cloud) = stream::read_point_cloud(path, progress)? {
@@ -76,7 +77,7 @@ pub fn read_point_cloud_reporting(
     }
     let file = read_whole(path)?;
     let cloud = with_body(path, &file, vertex::decode)?;
-    progress(1.0);
+    progress.progress(1.0);
     Ok(cloud)
 }
 

@@ -20,7 +20,8 @@ use rayon::prelude::*;
 
 use super::header::{self, Element, Format};
 use super::vertex::{self, NO_BOUNDS, Plan, merge_bounds};
-use crate::io::{FormatError, Location};
+use crate::io::read_listener::preview_range;
+use crate::io::{FormatError, Location, ReadListener};
 use crate::model::PointCloud;
 
 /// The bytes read to find the header.
@@ -33,11 +34,11 @@ const PIECE_BYTES: usize = 16 << 20;
 const READ_BYTES: usize = 4 << 20;
 
 /// Reads the vertex element of a binary PLY piece by piece, telling `progress` the share
-/// of the rows read after each piece; `None` when the file is not one this reader handles
-/// (see the module doc).
+/// of the rows read after each piece and handing it the piece's preview sample; `None`
+/// when the file is not one this reader handles (see the module doc).
 pub fn read_point_cloud(
     path: &Path,
-    progress: &mut dyn FnMut(f32),
+    progress: &mut dyn ReadListener,
 ) -> Result<Option<PointCloud>, FormatError> {
     read_in_pieces(path, PIECE_BYTES, progress)
 }
@@ -46,7 +47,7 @@ pub fn read_point_cloud(
 fn read_in_pieces(
     path: &Path,
     piece_bytes: usize,
-    progress: &mut dyn FnMut(f32),
+    progress: &mut dyn ReadListener,
 ) -> Result<Option<PointCloud>, FormatError> {
     let io = |e: std::io::Error| FormatError::io(path, &e);
     let file = File::open(path).map_err(io)?;
@@ -99,12 +100,19 @@ fn read_in_pieces(
             let end = rows.end;
             pieces.read(rows, &mut buffer).map_err(io)?;
             bounds = merge_bounds(bounds, plan.bounds(&buffer));
-            progress(share(end));
+            progress.progress(share(end));
         }
         plan.set_origin(bounds);
     }
     let done_before = element.count * (passes - 1);
-    let mut decoded = |end: usize| progress(share(done_before + end));
+    let mut decoded = |rows: Range<usize>, cloud: &PointCloud| {
+        preview_range(&mut *progress, element.count, rows.clone(), |i| {
+            let p = cloud.positions[i];
+            let world = [0, 1, 2].map(|a| cloud.origin[a] + f64::from(p[a]));
+            (world, cloud.colors.as_ref().map(|c| c[i]))
+        });
+        progress.progress(share(done_before + rows.end));
+    };
     let mut cloud = plan.empty_cloud(element);
     decode(&pieces, &plan, element, &mut cloud, &mut decoded).map_err(|e| match e {
         PieceError::Io(e) => io(e),
@@ -158,13 +166,13 @@ impl Pieces<'_> {
 }
 
 /// Decodes every piece into `cloud`, reading the next piece while one is decoded; `done`
-/// hears the end row of each piece decoded.
+/// hears the rows of each piece decoded, with the cloud they were decoded into.
 fn decode(
     pieces: &Pieces,
     plan: &Plan,
     element: &Element,
     cloud: &mut PointCloud,
-    done: &mut dyn FnMut(usize),
+    done: &mut dyn FnMut(Range<usize>, &PointCloud),
 ) -> Result<(), PieceError> {
     let ranges: Vec<Range<usize>> = pieces.ranges().collect();
     let (mut current, mut next) = (Vec::new(), Vec::new());
@@ -186,7 +194,7 @@ fn decode(
             PieceError::Bad { message, offset }
         })?;
         read.map_err(PieceError::Io)?;
-        done(rows.end);
+        done(rows.clone(), cloud);
         std::mem::swap(&mut current, &mut next);
     }
     Ok(())
@@ -197,6 +205,7 @@ mod tests {
     use super::*;
     use crate::io::ply::tests::{annotated_cloud, binary_file, temp};
     use crate::io::ply::{PlyWriteOptions, PositionType, read_whole, with_body, write_point_cloud};
+    use crate::io::read_listener::tests::Heard;
 
     /// What the whole-file reader makes of `path`.
     fn whole(path: &Path) -> Result<PointCloud, FormatError> {
@@ -256,6 +265,36 @@ mod tests {
                 assert_eq!(heard.last(), Some(&1.0));
             }
         }
+    }
+
+    /// Pieces hand over every stride-th point in world coordinates, also when the origin
+    /// comes from a first pass over `double` coordinates far from zero.
+    #[test]
+    fn pieces_hand_over_every_stride_th_point_for_a_preview() {
+        let origin = nalgebra::Vector3::new(451_000.0, 4_412_000.0, 800.0);
+        let path = temp("pieces_preview.ply");
+        let written = annotated(origin);
+        let options = PlyWriteOptions {
+            positions: PositionType::Double,
+            ..PlyWriteOptions::default()
+        };
+        write_point_cloud(&path, &written, &options).unwrap();
+        let mut heard = Heard {
+            budget: 100,
+            ..Heard::default()
+        };
+        read_in_pieces(&path, 7 * 41, &mut heard).unwrap();
+        let stride = 1001usize.div_ceil(100);
+        let expected: Vec<usize> = (0..1001).step_by(stride).collect();
+        assert_eq!(heard.world.len(), expected.len());
+        assert!(heard.batches > 1, "one batch per piece");
+        for (p, &i) in heard.world.iter().zip(&expected) {
+            let gap = (nalgebra::Vector3::from(*p) - written.world_position(i)).amax();
+            assert!(gap < 1e-3, "point {i}: {p:?}");
+        }
+        let colors = heard.colors.expect("the file has colours");
+        let truth = written.colors.as_ref().unwrap();
+        assert!(expected.iter().zip(&colors).all(|(&i, c)| *c == truth[i]));
     }
 
     /// A bad value in a later piece is reported as the whole-file reader reports it.

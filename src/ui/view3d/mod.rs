@@ -170,6 +170,19 @@ impl View3d {
         }
     }
 
+    /// Takes over the camera of `earlier`, a view of part of the same cloud, when the user
+    /// moved it (otherwise this view keeps framing all of its own points). The clip
+    /// planes stay this view's: they cover the larger part.
+    pub fn follow(&mut self, earlier: &View3d) {
+        if earlier.camera == earlier.home {
+            return;
+        }
+        let shift = (earlier.origin - self.origin).as_vec3();
+        self.camera.eye = earlier.camera.eye + shift;
+        self.camera.target = earlier.camera.target + shift;
+        self.camera.up = earlier.camera.up;
+    }
+
     /// Textures camera `camera`'s frustum with the strip's `thumbnail` (made after the view).
     pub fn set_thumbnail(&self, camera: usize, thumbnail: &RgbImage) {
         if let Some(gpu) = &self.gpu {
