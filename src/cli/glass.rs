@@ -16,7 +16,7 @@ use serde::Serialize;
 use super::SceneArgs;
 use crate::algo::glass::see_through::keep_own_surface;
 use crate::algo::glass::{
-    GlassPane, GlassParams, PanePlane, WindowView, extract_pane, merge_panes,
+    GlassPane, GlassParams, PaneOutline, PanePlane, WindowView, extract_pane, merge_panes,
 };
 use crate::algo::segment::edit::morph::components;
 use crate::io::glass_table::{glass_csv, write_glass_csv};
@@ -47,6 +47,28 @@ pub struct GlassArgs {
     /// else the frame's plane) or `skeleton` (seed 001's: through the frame skeleton).
     #[arg(long, value_enum, default_value_t = PlaneArg::Glass)]
     pub plane: PlaneArg,
+    /// What outlines each pane: `mask` (the mask's edge cut by the pane's plane: the area
+    /// follows the mask) or `skeleton` (seed 001's: the frame skeleton's hull).
+    #[arg(long, value_enum, default_value_t = OutlineArg::Mask)]
+    pub outline: OutlineArg,
+}
+
+/// `--outline`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum OutlineArg {
+    /// The mask's boundary rays cut by the pane's plane.
+    Mask,
+    /// Seed 001's: the convex hull of the frame skeleton.
+    Skeleton,
+}
+
+impl From<OutlineArg> for PaneOutline {
+    fn from(arg: OutlineArg) -> Self {
+        match arg {
+            OutlineArg::Mask => PaneOutline::Mask,
+            OutlineArg::Skeleton => PaneOutline::Skeleton,
+        }
+    }
 }
 
 /// `--plane`.
@@ -115,6 +137,7 @@ pub fn run(args: &GlassArgs) -> anyhow::Result<()> {
     }
     let params = GlassParams {
         plane: args.plane.into(),
+        outline: args.outline.into(),
         ..GlassParams::default()
     };
     let mut panes = Vec::new();

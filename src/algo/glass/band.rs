@@ -5,6 +5,7 @@ use nalgebra::Vector3;
 
 use super::dbscan::dbscan_1d;
 use super::{GlassParams, WindowView};
+use crate::algo::segment::edit::dilate;
 use crate::algo::segment::edit::hull::{band_and_inside, convex_hull_mask};
 use crate::model::{Mask, PointCloud};
 
@@ -34,6 +35,50 @@ pub fn frame_points(view: &WindowView<'_>, cloud: &PointCloud, params: &GlassPar
     }
     let band_px = (params.band_fraction * (area as f64).sqrt()).max(params.min_band_px);
     let (band, inside) = band_and_inside(&hull, band_px as f32);
+    let frame = nearest_in(&band, &hull, view, cloud, params);
+    WindowBand { frame, inside }
+}
+
+/// The points of the ring around `view`'s window beyond the frame's band, out to
+/// `surround_fraction` of the hull's equivalent diameter: the wall the window sits in,
+/// whose plane is the pane's orientation (per angular segment the nearest depth cluster,
+/// as the frame's). Empty for an empty mask.
+pub fn surround_points(
+    view: &WindowView<'_>,
+    cloud: &PointCloud,
+    params: &GlassParams,
+) -> Vec<Vector3<f64>> {
+    let hull = convex_hull_mask(view.mask);
+    let area = hull.area();
+    if area == 0 {
+        return Vec::new();
+    }
+    let side = (area as f64).sqrt();
+    let band_px = (params.band_fraction * side).max(params.min_band_px);
+    let near = dilate(&hull, band_px as f32);
+    let far = dilate(
+        &hull,
+        (params.surround_fraction * side).max(band_px + 1.0) as f32,
+    );
+    let bytes = (far.as_slice().iter().zip(near.as_slice()))
+        .map(|(&f, &n)| f & (1 - n))
+        .collect();
+    let Some(ring) = Mask::from_binary(hull.width(), hull.height(), bytes) else {
+        return Vec::new();
+    };
+    nearest_in(&ring, &hull, view, cloud, params)
+}
+
+/// The index's points under `region`, cut into angular segments around `hull`'s centre,
+/// keeping the nearest depth cluster of each segment.
+fn nearest_in(
+    region: &Mask,
+    hull: &Mask,
+    view: &WindowView<'_>,
+    cloud: &PointCloud,
+    params: &GlassParams,
+) -> Vec<Vector3<f64>> {
+    let area = hull.area().max(1);
     let w = hull.width() as usize;
     let (mut sx, mut sy) = (0.0, 0.0);
     for (i, _) in hull.as_slice().iter().enumerate().filter(|(_, v)| **v != 0) {
@@ -44,14 +89,14 @@ pub fn frame_points(view: &WindowView<'_>, cloud: &PointCloud, params: &GlassPar
     let centre = view.camera.center_in_world();
     let segments = params.segments.max(1);
     let mut by_segment: Vec<Vec<BandPoint>> = (0..segments).map(|_| Vec::new()).collect();
-    let in_band = band.as_slice();
+    let in_region = region.as_slice();
     let segment_of = |pixel: usize| {
         let (px, py) = ((pixel % w) as f64 + 0.5, (pixel / w) as f64 + 0.5);
         let angle = (py - cy).atan2(px - cx) + std::f64::consts::PI;
         ((angle / std::f64::consts::TAU * segments as f64) as usize).min(segments - 1)
     };
     for &(point, pixel) in &view.index.point_pixel {
-        if in_band.get(pixel as usize).is_none_or(|&b| b == 0) {
+        if in_region.get(pixel as usize).is_none_or(|&b| b == 0) {
             continue;
         }
         let position = cloud.world_position(point as usize);
@@ -60,19 +105,19 @@ pub fn frame_points(view: &WindowView<'_>, cloud: &PointCloud, params: &GlassPar
             depth: (position - centre).norm(),
         });
     }
-    let mut frame = Vec::new();
+    let mut nearest = Vec::new();
     for points in by_segment.iter().filter(|s| !s.is_empty()) {
         let depths: Vec<f64> = points.iter().map(|p| p.depth).collect();
         let mut sorted = depths.clone();
         let mid = sorted.len() / 2;
         let median = *sorted.select_nth_unstable_by(mid, f64::total_cmp).1;
         let eps = params.depth_eps_fraction * median;
-        if let Some(nearest) = dbscan_1d(&depths, eps, params.min_points)
+        if let Some(cluster) = dbscan_1d(&depths, eps, params.min_points)
             .into_iter()
             .next()
         {
-            frame.extend(nearest.iter().map(|&k| points[k].position));
+            nearest.extend(cluster.iter().map(|&k| points[k].position));
         }
     }
-    WindowBand { frame, inside }
+    nearest
 }

@@ -5,23 +5,31 @@
 //! band along the hull's boundary catches the frame ([`band`]). The band's points come
 //! from the image's pixel ↔ point index; the band is cut into angular segments and the
 //! points of each are clustered by depth ([`dbscan`]), keeping the nearest cluster (the
-//! frame; farther clusters are the scene behind the glass). The pane's plane is the frame
-//! points' dominant plane (RANSAC, [`pane`]): the nearest depth cluster also holds the
-//! window reveals (perpendicular to the pane; they join the frame in depth), and the seed's
-//! PCA tilts towards them (by up to 7° on the scan demo with exact masks).
+//! frame; farther clusters are the scene behind the glass). The pane's orientation is the
+//! dominant plane (RANSAC, [`pane`]) of the frame points with the wall around them (a ring
+//! beyond the band): the frame alone is a thin ring whose reveals (perpendicular to the
+//! pane; they join the frame in depth) and bars seen at a grazing angle tilted it by up to
+//! 6.4° on the scan demo, and the seed's PCA by up to 7°. The frame's plane is the offset
+//! along that normal holding the most frame points.
 //!
-//! The pane is the skeleton's outline in that plane ([`skeleton`], as seed 001: the frame
-//! points contracted by mean shift; their Delaunay triangulation covers exactly their
-//! convex hull, whose area is the pane's). The plane sits on the glass where the scanner
-//! returned from it ([`PanePlane`]): through the skeleton's mean, as in the seed, the
-//! reveals pull the pane towards the room (its centre 4–8 cm off on the scan demo).
+//! The pane's outline ([`PaneOutline`]) is, by default, the mask's own edge: the rays
+//! through its boundary pixels cut by the pane's plane ([`outline`]). Seed 001's is the
+//! skeleton's (the frame points contracted by mean shift, [`skeleton`]; their Delaunay
+//! triangulation covers exactly their convex hull, whose area is the pane's), which lies on
+//! the frame bars, rounded at the corners: 3–20 % short on the scan demo. The plane sits
+//! on the glass where the scanner returned from it ([`PanePlane`]): through the skeleton's
+//! mean, as in the seed, the reveals pull the pane towards the room (its centre 4–8 cm
+//! off on the scan demo). The views of one window are averaged, frontal views weighing
+//! most ([`merge_panes`]).
 //!
-//! Scale: the band is a fixed share of the mask's size in pixels, depth clusters are a
-//! share of the depth apart, the glass's reach a share of the frame's size, and the
-//! skeleton radius follows the frame points' extent and count — no length in metres.
+//! Scale: the band and the wall's ring are shares of the mask's size in pixels, depth
+//! clusters are a share of the depth apart, the glass's reach a share of the frame's size,
+//! and the skeleton radius follows the frame points' extent and count — no length in
+//! metres.
 
 pub mod band;
 pub mod dbscan;
+pub mod outline;
 pub mod pane;
 pub mod see_through;
 pub mod skeleton;
@@ -53,6 +61,15 @@ pub struct GlassPane {
     pub points: usize,
 }
 
+/// A pane as one view sees it, for [`merge_panes`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct ViewPane {
+    /// The pane.
+    pub pane: GlassPane,
+    /// |cos| of the angle between the view's line of sight to the pane and its normal.
+    pub facing: f64,
+}
+
 /// Options of [`extract_pane`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GlassParams {
@@ -68,10 +85,26 @@ pub struct GlassParams {
     pub min_points: usize,
     /// Inlier distance of the frame's dominant plane, as a share of its median depth.
     pub plane_tolerance_fraction: f64,
+    /// Outer edge of the ring around the window whose points (the wall) join the frame's
+    /// in the pane's orientation, as a share of the hull's equivalent diameter.
+    pub surround_fraction: f64,
     /// The mean-shift skeleton.
     pub skeleton: SkeletonParams,
     /// Where the pane's plane sits along its normal.
     pub plane: PanePlane,
+    /// What outlines the pane in its plane.
+    pub outline: PaneOutline,
+}
+
+/// What outlines a pane in its plane.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PaneOutline {
+    /// The mask's boundary rays cut by the plane ([`outline`]): the glass's own edge, as
+    /// far as the mask follows it.
+    #[default]
+    Mask,
+    /// Seed 001's: the convex hull of the frame skeleton ([`skeleton`]).
+    Skeleton,
 }
 
 /// Where a pane's plane sits along its normal (its outline is the frame skeleton's).
@@ -102,8 +135,10 @@ impl Default for GlassParams {
             depth_eps_fraction: Self::DEFAULT_DEPTH_EPS,
             min_points: Self::DEFAULT_MIN_POINTS,
             plane_tolerance_fraction: 0.005,
+            surround_fraction: 0.3,
             skeleton: SkeletonParams::default(),
             plane: PanePlane::default(),
+            outline: PaneOutline::default(),
         }
     }
 }
@@ -128,7 +163,7 @@ pub fn extract_pane(
     cloud: &PointCloud,
     up: &Vector3<f64>,
     params: &GlassParams,
-) -> Option<GlassPane> {
+) -> Option<ViewPane> {
     if touches_border(view.mask) {
         return None;
     }
@@ -142,8 +177,19 @@ pub fn extract_pane(
     let mid = depths.len() / 2;
     let median = *depths.select_nth_unstable_by(mid, f64::total_cmp).1;
     let mut rng = crate::util::rng::SplitMix64::new(seed);
-    let (normal, on_frame) =
-        pane::dominant_plane(&frame, params.plane_tolerance_fraction * median, &mut rng)?;
+    let tolerance = params.plane_tolerance_fraction * median;
+    // The orientation from the wall around the window with the frame: the frame alone
+    // is a thin ring whose reveals and grazing bars tilt its plane (by up to 6.4° on the
+    // scan demo). Facing the camera, so the views of one pane agree.
+    let mut around = band::surround_points(view, cloud, params);
+    around.extend_from_slice(&frame);
+    let (normal, _) = pane::dominant_plane(&around, tolerance, &mut rng)?;
+    let normal = if normal.dot(&(centre - frame[0])) < 0.0 {
+        -normal
+    } else {
+        normal
+    };
+    let on_frame = pane::dominant_offset(&frame, &normal, tolerance)?;
     let radius = skeleton::default_radius(&frame);
     let skeleton = skeleton::mean_shift_skeleton(&frame, radius, &params.skeleton, seed);
     let mut fitted = pane::fit_pane_with_normal(&skeleton, &normal, up)?;
@@ -151,14 +197,21 @@ pub fn extract_pane(
         let on_glass = pane_anchor(view, &inside, cloud, &frame, on_frame, &normal, params);
         fitted.centroid += normal * normal.dot(&(on_glass - fitted.centroid));
     }
-    Some(GlassPane {
-        object_id: view.instance,
-        centroid: fitted.centroid.into(),
-        normal: fitted.normal.into(),
-        area_m2: fitted.area,
-        width_m: fitted.width,
-        height_m: fitted.height,
-        points: frame.len(),
+    if params.outline == PaneOutline::Mask {
+        fitted = outline::pane_from_mask(view.mask, view.camera, &fitted.centroid, &normal, up)?;
+    }
+    let sight = (fitted.centroid - centre).try_normalize(1e-12)?;
+    Some(ViewPane {
+        pane: GlassPane {
+            object_id: view.instance,
+            centroid: fitted.centroid.into(),
+            normal: fitted.normal.into(),
+            area_m2: fitted.area,
+            width_m: fitted.width,
+            height_m: fitted.height,
+            points: frame.len(),
+        },
+        facing: sight.dot(&normal).abs(),
     })
 }
 
@@ -235,35 +288,38 @@ fn touches_border(mask: &crate::model::Mask) -> bool {
 }
 
 /// Panes of the same window from several images, merged: panes whose centres are closer
-/// than half the smaller one's smaller side are one window, averaged with their frame
-/// point counts as weights (normals aligned first), keeping the first one's id.
-pub fn merge_panes(panes: Vec<GlassPane>) -> Vec<GlassPane> {
-    let mut groups: Vec<Vec<GlassPane>> = Vec::new();
-    for pane in panes {
-        let centre = Vector3::from(pane.centroid);
-        let size = pane.width_m.min(pane.height_m);
+/// than half the smaller one's smaller side are one window, averaged (normals aligned
+/// first), keeping the first one's id. A view weighs its frame points times the fourth
+/// power of its facing: a view at 60° to the pane (facing ½) weighs a sixteenth of a
+/// frontal one, as the reveal hides the pane's near edge from it and its cut points
+/// move most with the plane's errors.
+pub fn merge_panes(panes: Vec<ViewPane>) -> Vec<GlassPane> {
+    let mut groups: Vec<Vec<ViewPane>> = Vec::new();
+    for view in panes {
+        let centre = Vector3::from(view.pane.centroid);
+        let size = view.pane.width_m.min(view.pane.height_m);
         let near = groups.iter_mut().find(|g| {
-            let first = &g[0];
+            let first = &g[0].pane;
             let limit = 0.5 * size.min(first.width_m.min(first.height_m));
             (Vector3::from(first.centroid) - centre).norm() < limit
         });
         match near {
-            Some(group) => group.push(pane),
-            None => groups.push(vec![pane]),
+            Some(group) => group.push(view),
+            None => groups.push(vec![view]),
         }
     }
     groups.into_iter().map(average).collect()
 }
 
-fn average(group: Vec<GlassPane>) -> GlassPane {
-    let weight = |p: &GlassPane| p.points.max(1) as f64;
+fn average(group: Vec<ViewPane>) -> GlassPane {
+    let weight = |v: &ViewPane| v.pane.points.max(1) as f64 * v.facing.powi(4).max(1e-6);
     let total: f64 = group.iter().map(weight).sum();
-    let reference = Vector3::from(group[0].normal);
+    let reference = Vector3::from(group[0].pane.normal);
     let mut centre = Vector3::zeros();
     let mut normal = Vector3::zeros();
     let (mut area, mut width, mut height) = (0.0, 0.0, 0.0);
-    for p in &group {
-        let w = weight(p) / total;
+    for view in &group {
+        let (w, p) = (weight(view) / total, &view.pane);
         centre += Vector3::from(p.centroid) * w;
         let n = Vector3::from(p.normal);
         normal += if n.dot(&reference) < 0.0 { -n } else { n } * w;
@@ -272,13 +328,13 @@ fn average(group: Vec<GlassPane>) -> GlassPane {
         height += p.height_m * w;
     }
     GlassPane {
-        object_id: group[0].object_id,
+        object_id: group[0].pane.object_id,
         centroid: centre.into(),
         normal: normal.try_normalize(1e-12).unwrap_or(reference).into(),
         area_m2: area,
         width_m: width,
         height_m: height,
-        points: group.iter().map(|p| p.points).sum(),
+        points: group.iter().map(|v| v.pane.points).sum(),
     }
 }
 

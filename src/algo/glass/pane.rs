@@ -69,6 +69,38 @@ pub fn dominant_plane(
     Some((refined, centroid))
 }
 
+/// The plane of unit `normal` holding the most `points` within `tolerance` (a sliding
+/// window over their offsets along the normal): its inliers' centroid, on that plane.
+/// `None` without points.
+pub fn dominant_offset(
+    points: &[Vector3<f64>],
+    normal: &Vector3<f64>,
+    tolerance: f64,
+) -> Option<Vector3<f64>> {
+    let mut offsets: Vec<(f64, usize)> = (points.iter().enumerate())
+        .map(|(k, p)| (normal.dot(p), k))
+        .collect();
+    offsets.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (mut best, mut end) = ((0, 0), 0);
+    for start in 0..offsets.len() {
+        end = end.max(start);
+        while end < offsets.len() && offsets[end].0 - offsets[start].0 <= 2.0 * tolerance {
+            end += 1;
+        }
+        if end - start > best.1 - best.0 {
+            best = (start, end);
+        }
+    }
+    let inliers = &offsets[best.0..best.1];
+    (!inliers.is_empty()).then(|| {
+        inliers
+            .iter()
+            .map(|&(_, k)| points[k])
+            .sum::<Vector3<f64>>()
+            / inliers.len() as f64
+    })
+}
+
 /// Plane trials of [`dominant_plane`].
 const RANSAC_TRIALS: usize = 300;
 
@@ -116,7 +148,7 @@ pub fn fit_pane_with_normal(
 }
 
 /// Counter-clockwise convex hull (Andrew's monotone chain).
-fn convex_hull_2d(mut points: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
+pub(super) fn convex_hull_2d(mut points: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
     points.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
     points.dedup();
     if points.len() < 3 {
@@ -147,7 +179,7 @@ fn convex_hull_2d(mut points: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
 }
 
 /// Area and area centroid of a simple polygon (shoelace); `None` when degenerate.
-fn polygon_area_centroid(polygon: &[[f64; 2]]) -> Option<(f64, [f64; 2])> {
+pub(super) fn polygon_area_centroid(polygon: &[[f64; 2]]) -> Option<(f64, [f64; 2])> {
     let n = polygon.len();
     if n < 3 {
         return None;
@@ -167,6 +199,24 @@ fn polygon_area_centroid(polygon: &[[f64; 2]]) -> Option<(f64, [f64; 2])> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_dominant_offset_is_the_plane_with_most_points() {
+        // 60 frame points 1 mm about y = 1.0, 20 on a reveal step at y = 1.3, 10 scattered.
+        let mut rng = crate::util::rng::SplitMix64::new(9);
+        let mut points = Vec::new();
+        for k in 0..90 {
+            let y = match k {
+                0..60 => 1.0 + rng.range(-0.001, 0.001),
+                60..80 => 1.3,
+                _ => rng.range(0.0, 3.0),
+            };
+            points.push(Vector3::new(rng.range(0.0, 1.0), y, rng.range(0.0, 1.0)));
+        }
+        let on = dominant_offset(&points, &Vector3::y(), 0.005).unwrap();
+        assert!((on.y - 1.0).abs() < 0.001, "{on}");
+        assert_eq!(dominant_offset(&[], &Vector3::y(), 0.005), None);
+    }
 
     #[test]
     fn a_frame_outline_in_a_vertical_plane_gives_its_rectangle() {
