@@ -197,9 +197,7 @@ mod tests {
 
     /// `text` read as the file `name` in a temporary folder of this process.
     fn read_text(name: &str, text: &str) -> Result<Vec<DamageRow>, FormatError> {
-        let dir = std::env::temp_dir().join(format!("ashlar-damage-csv-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join(name);
+        let path = crate::testing::scratch::dir("damage-csv").join(name);
         std::fs::write(&path, text).unwrap();
         let rows = read_damage_csv(&path);
         let _ = std::fs::remove_file(&path);

@@ -200,10 +200,7 @@ mod tests {
 
     /// An empty folder of this test process.
     fn scratch(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("ashlar-lod-{}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        dir
+        crate::testing::scratch::dir(&format!("lod-{name}"))
     }
 
     fn cloud(n: usize) -> PointCloud {

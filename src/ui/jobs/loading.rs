@@ -457,8 +457,7 @@ mod tests {
     fn a_cloud_read_in_pieces_is_previewed_before_the_scene_is_ready() {
         // 1.2 M points of an annotated PLY (38 B each): three pieces of the streaming
         // reader, so samples come before the end.
-        let dir = std::env::temp_dir().join(format!("ashlar-preview-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = crate::testing::scratch::dir("loading-preview");
         let n = 1_200_000;
         let positions: Vec<[f32; 3]> = (0..n)
             .map(|i| {
@@ -495,7 +494,6 @@ mod tests {
         };
         let loaded = load(&OpenRequest::Scene(dir.clone()), &report).unwrap();
         drop(report);
-        std::fs::remove_dir_all(&dir).unwrap();
         let read = loaded.scene.cloud.as_ref().unwrap();
         let previews: Vec<Arc<Scene>> = messages
             .try_iter()
