@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 use super::e57_images::EmbeddedImages;
-use super::read_listener::{preview_stride, sampled};
+use super::read_listener::{hand_sample, preview_stride};
 use super::{FormatError, ReadListener};
 use crate::model::{PointCloud, Pose, ScanGrid, ScanStation};
 
@@ -94,13 +94,14 @@ pub fn read_e57_reporting(
             preview_stride(records as usize * files.len(), progress.preview_budget())
         });
         let mut read = 0u64;
-        let mut report = |read: u64, progress: &mut dyn ReadListener, sample: &Sample| {
-            if let Some(stride) = stride {
-                sample.hand_over(progress, stride, &mut previewed);
-            }
-            let within = read.min(records) as f32 / records as f32;
-            progress.progress((file_index as f32 + within) / files.len() as f32);
-        };
+        let mut report =
+            |read: u64, progress: &mut dyn ReadListener, world: &[_], colours: &[_]| {
+                if let Some(stride) = stride {
+                    hand_over(progress, stride, world, colours, &mut previewed);
+                }
+                let within = read.min(records) as f32 / records as f32;
+                progress.progress((file_index as f32 + within) / files.len() as f32);
+            };
         for (index, scan) in scans.iter().enumerate() {
             let first = world.len();
             let points = reader.pointcloud_simple(scan).map_err(bad)?;
@@ -108,14 +109,7 @@ pub fn read_e57_reporting(
                 let point = point.map_err(bad)?;
                 read += 1;
                 if read.is_multiple_of(REPORT_POINTS) {
-                    report(
-                        read,
-                        progress,
-                        &Sample {
-                            world: &world,
-                            colours: &colours,
-                        },
-                    );
+                    report(read, progress, &world, &colours);
                 }
                 let ::e57::CartesianCoordinate::Valid { x, y, z } = point.cartesian else {
                     skipped += 1;
@@ -129,14 +123,7 @@ pub fn read_e57_reporting(
                         .map(|c| [channel(c.red), channel(c.green), channel(c.blue)]),
                 );
             }
-            report(
-                read,
-                progress,
-                &Sample {
-                    world: &world,
-                    colours: &colours,
-                },
-            );
+            report(read, progress, &world, &colours);
             let name = station_name(file, scan, index, scans.len());
             stations.push(ScanStation {
                 name: unique_name(&stations, name),
@@ -172,27 +159,18 @@ pub fn read_e57_reporting(
     })
 }
 
-/// The points read so far, for the preview.
-struct Sample<'a> {
-    world: &'a [[f64; 3]],
-    colours: &'a [Option<[u8; 3]>],
-}
-
-impl Sample<'_> {
-    /// Hands `listener` the sample among the points after `previewed`, which moves to the
-    /// end.
-    fn hand_over(&self, listener: &mut dyn ReadListener, stride: usize, previewed: &mut usize) {
-        let (world, colours): (Vec<[f64; 3]>, Vec<Option<[u8; 3]>>) =
-            sampled(*previewed..self.world.len(), stride)
-                .map(|i| (self.world[i], self.colours[i]))
-                .unzip();
-        *previewed = self.world.len();
-        if world.is_empty() {
-            return;
-        }
-        let colours: Option<Vec<[u8; 3]>> = colours.into_iter().collect();
-        listener.preview(&world, colours.as_deref());
-    }
+/// Hands `listener` the sample among the points read (`world`, `colours`) after
+/// `previewed`, which moves to the end.
+fn hand_over(
+    listener: &mut dyn ReadListener,
+    stride: usize,
+    world: &[[f64; 3]],
+    colours: &[Option<[u8; 3]>],
+    previewed: &mut usize,
+) {
+    let range = *previewed..world.len();
+    *previewed = world.len();
+    hand_sample(listener, stride, range, |i| (world[i], colours[i]));
 }
 
 /// The scan's own name, else the file stem (with the scan's number when the file holds

@@ -2,8 +2,10 @@
 //! progress bar, and a sample of the points decoded so far, so the app can draw the cloud
 //! while a 50 M-point LAZ is still being decompressed.
 //!
-//! Every reader takes the same sample: the points whose index in the file is a multiple of
-//! [`preview_stride`], handed over in file order as they are decoded.
+//! Every reader takes the same sample: the points whose index in the cloud being read (the
+//! file's order; an E57 folder's files one after the other, without the points that have
+//! no position) is a multiple of [`preview_stride`], handed over in that order as they are
+//! decoded.
 
 use std::ops::Range;
 
@@ -48,9 +50,19 @@ pub fn preview_range(
     range: Range<usize>,
     point: impl Fn(usize) -> ([f64; 3], Option<[u8; 3]>),
 ) {
-    let Some(stride) = preview_stride(total, listener.preview_budget()) else {
-        return;
-    };
+    if let Some(stride) = preview_stride(total, listener.preview_budget()) {
+        hand_sample(listener, stride, range, point);
+    }
+}
+
+/// Hands `listener` the points of `range` in the sample of `stride` (`point(i)`: point
+/// `i`'s world position and colour), when there are any.
+pub fn hand_sample(
+    listener: &mut dyn ReadListener,
+    stride: usize,
+    range: Range<usize>,
+    point: impl Fn(usize) -> ([f64; 3], Option<[u8; 3]>),
+) {
     let (world, colors): (Vec<[f64; 3]>, Vec<Option<[u8; 3]>>) =
         sampled(range, stride).map(point).unzip();
     if world.is_empty() {

@@ -17,9 +17,9 @@ use crate::model::{Camera, Mask};
 const MIN_RAY_COSINE: f64 = 0.05;
 
 /// The pane in the plane through `on_plane` with unit `normal`, outlined by `mask`'s
-/// boundary as `camera` sees it; the horizontal axis is `up × normal`. `None` when fewer
-/// than three boundary rays meet the plane in front of the camera, or the outline is
-/// degenerate.
+/// boundary as `camera` sees it; the horizontal axis is `up × normal` (for a pane facing
+/// up, `x × normal`). `None` when fewer than three boundary rays meet the plane in front
+/// of the camera, or the outline is degenerate.
 pub fn pane_from_mask(
     mask: &Mask,
     camera: &Camera,
@@ -27,7 +27,10 @@ pub fn pane_from_mask(
     normal: &Vector3<f64>,
     up: &Vector3<f64>,
 ) -> Option<FittedPane> {
-    let horizontal = up.cross(normal).try_normalize(0.1)?;
+    // A pane facing up (a skylight) has no horizontal axis of its own: any in-plane one.
+    let horizontal = [*up, Vector3::x(), Vector3::y()]
+        .iter()
+        .find_map(|axis| axis.cross(normal).try_normalize(0.1))?;
     let vertical = normal.cross(&horizontal);
     let mut flat = Vec::new();
     for [x, y] in boundary_pixels(mask) {

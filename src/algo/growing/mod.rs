@@ -227,8 +227,8 @@ pub struct WaveProgress<'a> {
     /// Every point's labels after this wave (the classes of `added`, and on wave 1 the
     /// projected labels the growth started from), for live display.
     pub labels: &'a PointLabels,
-    /// Estimated fraction of the growth done (forecast from the shrinking waves; `None` while no
-    /// estimate can be made), for a progress bar.
+    /// Estimated fraction of the growth done (forecast from the shrinking waves; `None`
+    /// while no estimate can be made), for a progress bar.
     pub estimate: Option<f32>,
 }
 

@@ -107,8 +107,7 @@ fn read_in_pieces(
     let done_before = element.count * (passes - 1);
     let mut decoded = |rows: Range<usize>, cloud: &PointCloud| {
         preview_range(&mut *progress, element.count, rows.clone(), |i| {
-            let p = cloud.positions[i];
-            let world = [0, 1, 2].map(|a| cloud.origin[a] + f64::from(p[a]));
+            let world = cloud.world_position(i).into();
             (world, cloud.colors.as_ref().map(|c| c[i]))
         });
         progress.progress(share(done_before + rows.end));

@@ -1,5 +1,6 @@
 //! Opening a scene (or generating the demo scene first) on a background thread, with
-//! progress for the loading screen.
+//! progress for the loading screen and, while the cloud is read, samples of the points
+//! read so far for it to draw ([`LoadMessage::Preview`]).
 //!
 //! The demo scene is generated once per parameter set into the cache folder
 //! (`$XDG_CACHE_HOME/ashlar`, else `~/.cache/ashlar`) and reused afterwards; so are the
@@ -93,8 +94,8 @@ pub enum LoadMessage {
         /// Fraction done.
         fraction: f32,
     },
-    /// A sample of the point cloud read so far (its only part), to draw while the rest
-    /// is read.
+    /// A scene of nothing but a sample of the point cloud read so far, to draw while the
+    /// rest is read.
     Preview(Arc<Scene>),
     /// The scene is ready.
     Done(Box<LoadedScene>),
