@@ -322,23 +322,23 @@ fn glass_errors(
 
 #[test]
 fn glass_panes_from_exact_and_dilated_masks_stay_within_their_margins() {
-    // Measured on seeds 17 and 29 (BENCHMARKS.md): exact masks up to 0.018 m, 0.05°,
-    // 1.2 %; glass masks dilated by 3 px up to 0.027 m, 0.01°, 36 % (the outline follows
-    // the mask: 3 px of an 856-px panorama are 6 cm at 3 m). Seed 001 reports 0.09 m,
-    // 3.14° and 0.27 m². The angle margin catches a normal from the frame ring alone (up
-    // to 2.7° on these seeds), the exact area margin the skeleton's outline (6.3 %), and
-    // the localization margins a pipeline that loses the frame (the band misses it, or the
-    // far cluster wins): that moves panes by metres. With the plane through the frame
-    // skeleton, as in seed 001, the reveals pull each pane 4–6 cm towards the room (mean
-    // 0.034 m with exact masks); on its glass it is a fifth of that.
+    // Measured on seeds 17 and 29 (BENCHMARKS.md): exact masks up to 0.020 m, 0.05°,
+    // 2.9 %; glass masks dilated by 3 px up to 0.027 m, 0.01°, 4.8 % (the bleed onto the
+    // frame is taken back: 36 % without). Seed 001 reports 0.09 m, 3.14° and 0.27 m². The
+    // angle margin catches a normal from the frame ring alone (up to 2.7° on these seeds),
+    // the area margins the skeleton's outline (6.3 % exact, 21 % dilated) and a mask taken
+    // as it is, and the localization margins a pipeline that loses the frame (the band
+    // misses it, or the far cluster wins): that moves panes by metres. With the plane
+    // through the frame skeleton, as in seed 001, the reveals pull each pane 4–6 cm
+    // towards the room (mean 0.034 m with exact masks); on its glass it is a fifth of that.
     for seed in [17, 29] {
         let dir = Scratch::new(&format!("scan-glass-{seed}"));
         let (demo, panoramas) = scan_and_panoramas(&dir, seed);
         let dilated = dir.path("dilated");
         dilated_glass_masks(&demo, &dilated, 3);
         for (tag, masks, [loc, angle, area]) in [
-            ("exact", demo.join("gt/masks"), [0.03, 0.5, 4.0]),
-            ("dilated", dilated, [0.06, 0.5, 45.0]),
+            ("exact", demo.join("gt/masks"), [0.03, 0.5, 5.0]),
+            ("dilated", dilated, [0.06, 0.5, 10.0]),
         ] {
             let e = glass_errors(&dir, &demo, &panoramas, &masks, tag, &[]);
             assert_eq!(

@@ -13,7 +13,9 @@
 //! along that normal holding the most frame points.
 //!
 //! The pane's outline ([`PaneOutline`]) is, by default, the mask's own edge: the rays
-//! through its boundary pixels cut by the pane's plane ([`outline`]). Seed 001's is the
+//! through its boundary pixels cut by the pane's plane ([`outline`]), once the pixels that
+//! show something in front of the glass (the frame or wall a bleeding mask spills onto)
+//! are taken out of the mask. Seed 001's is the
 //! skeleton's (the frame points contracted by mean shift, [`skeleton`]; their Delaunay
 //! triangulation covers exactly their convex hull, whose area is the pane's), which lies on
 //! the frame bars, rounded at the corners: 3–20 % short on the scan demo. The plane sits
@@ -99,8 +101,8 @@ pub struct GlassParams {
 /// What outlines a pane in its plane.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum PaneOutline {
-    /// The mask's boundary rays cut by the plane ([`outline`]): the glass's own edge, as
-    /// far as the mask follows it.
+    /// The mask's boundary rays cut by the plane ([`outline`]), without the pixels that
+    /// show something in front of the glass: the glass's own edge.
     #[default]
     Mask,
     /// Seed 001's: the convex hull of the frame skeleton ([`skeleton`]).
@@ -198,7 +200,19 @@ pub fn extract_pane(
         fitted.centroid += normal * normal.dot(&(on_glass - fitted.centroid));
     }
     if params.outline == PaneOutline::Mask {
-        fitted = outline::pane_from_mask(view.mask, view.camera, &fitted.centroid, &normal, up)?;
+        let reach =
+            (params.band_fraction * (view.mask.area() as f64).sqrt()).max(params.min_band_px);
+        let glass = glass_region(
+            view,
+            cloud,
+            &normal,
+            &fitted.centroid,
+            tolerance,
+            reach as f32,
+        );
+        let (mask, corner) = glass.as_ref().map_or((view.mask, [0, 0]), |(m, c)| (m, *c));
+        let plane = (&fitted.centroid, &normal);
+        fitted = outline::pane_from_mask(mask, corner, view.camera, plane, up)?;
     }
     let sight = (fitted.centroid - centre).try_normalize(1e-12)?;
     Some(ViewPane {
@@ -213,6 +227,69 @@ pub fn extract_pane(
         },
         facing: sight.dot(&normal).abs(),
     })
+}
+
+/// The glass the window's mask points at, as the image's index shows it: the mask
+/// without the pixels that show a point in front of the pane's plane (towards the camera,
+/// by more than `tolerance`, the plane's own inlier distance), then grown into the
+/// neighbouring pixels that show the glass or what lies behind it, up to `reach` pixels
+/// from the mask. Through a window nothing lies in front of its glass, so the frame bounds
+/// the glass on every side: a mask that bleeds over the frame loses the bleed, one that
+/// stops short of it (eroded, or shifted) is carried up to it. The region comes in a crop
+/// of the image, with the crop's corner; `None` when it keeps less than half of the mask.
+fn glass_region(
+    view: &WindowView<'_>,
+    cloud: &PointCloud,
+    normal: &Vector3<f64>,
+    on_plane: &Vector3<f64>,
+    tolerance: f64,
+    reach: f32,
+) -> Option<(Mask, [u32; 2])> {
+    let mask = view.mask;
+    let (w, h) = (mask.width(), mask.height());
+    // The work stays within the mask's box widened by the reach (a window is a small part
+    // of a 26 MP panorama): `crop` maps crop pixels to image pixels.
+    let [x0, y0, x1, y1] = mask.bounds()?;
+    let margin = reach.ceil() as u32 + 1;
+    let (cx, cy) = (x0.saturating_sub(margin), y0.saturating_sub(margin));
+    let (cw, ch) = ((x1 + margin + 1).min(w) - cx, (y1 + margin + 1).min(h) - cy);
+    let image_pixel = |x: u32, y: u32| (y + cy) as usize * w as usize + (x + cx) as usize;
+    let in_mask = |x: u32, y: u32| mask.get(i64::from(x + cx), i64::from(y + cy));
+    let shows_glass = |pixel: usize| match view.index.pixel_point.get(pixel) {
+        Some(&point) if point != NO_POINT => {
+            normal.dot(&(cloud.world_position(point as usize) - on_plane)) <= tolerance
+        }
+        _ => true,
+    };
+    let crop = Mask::from_fn(cw, ch, in_mask);
+    let trimmed = Mask::from_fn(cw, ch, |x, y| {
+        in_mask(x, y) && shows_glass(image_pixel(x, y))
+    });
+    let seed = crate::algo::segment::edit::keep_largest_component(&trimmed);
+    if 2 * seed.area() < crop.area() {
+        return None;
+    }
+    let within = crate::algo::segment::edit::dilate(&crop, reach);
+    let (cw, ch) = (cw as usize, ch as usize);
+    let mut glass: Vec<u8> = seed.as_slice().to_vec();
+    let mut frontier: Vec<usize> = (0..cw * ch).filter(|&i| glass[i] != 0).collect();
+    while let Some(i) = frontier.pop() {
+        let (x, y) = (i % cw, i / cw);
+        let neighbours = [
+            (x > 0).then(|| i - 1),
+            (x + 1 < cw).then(|| i + 1),
+            (y > 0).then(|| i - cw),
+            (y + 1 < ch).then(|| i + cw),
+        ];
+        for j in neighbours.into_iter().flatten() {
+            let (jx, jy) = ((j % cw) as u32, (j / cw) as u32);
+            if glass[j] == 0 && within.as_slice()[j] != 0 && shows_glass(image_pixel(jx, jy)) {
+                glass[j] = 1;
+                frontier.push(j);
+            }
+        }
+    }
+    Some((Mask::from_binary(cw as u32, ch as u32, glass)?, [cx, cy]))
 }
 
 /// A point of the pane's plane: on the glass where the scanner returned from it (the

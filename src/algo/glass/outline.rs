@@ -16,15 +16,16 @@ use crate::model::{Camera, Mask};
 /// point runs off to the horizon.
 const MIN_RAY_COSINE: f64 = 0.05;
 
-/// The pane in the plane through `on_plane` with unit `normal`, outlined by `mask`'s
-/// boundary as `camera` sees it; the horizontal axis is `up × normal` (for a pane facing
-/// up, `x × normal`). `None` when fewer than three boundary rays meet the plane in front
-/// of the camera, or the outline is degenerate.
+/// The pane in the plane through `on_plane` with unit `normal` (`plane`), outlined by the
+/// boundary of `mask`, a crop of `camera`'s image whose pixel (0, 0) is the image's
+/// `corner`; the horizontal axis is `up × normal` (for a pane facing up, `x × normal`).
+/// `None` when fewer than three boundary rays meet the plane in front of the camera, or
+/// the outline is degenerate.
 pub fn pane_from_mask(
     mask: &Mask,
+    corner: [u32; 2],
     camera: &Camera,
-    on_plane: &Vector3<f64>,
-    normal: &Vector3<f64>,
+    (on_plane, normal): (&Vector3<f64>, &Vector3<f64>),
     up: &Vector3<f64>,
 ) -> Option<FittedPane> {
     // A pane facing up (a skylight) has no horizontal axis of its own: any in-plane one.
@@ -34,8 +35,11 @@ pub fn pane_from_mask(
     let vertical = normal.cross(&horizontal);
     let mut flat = Vec::new();
     for [x, y] in boundary_pixels(mask) {
-        for corner in [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]] {
-            let pixel = [f64::from(x) + corner[0], f64::from(y) + corner[1]];
+        for offset in [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]] {
+            let pixel = [
+                f64::from(x + corner[0]) + offset[0],
+                f64::from(y + corner[1]) + offset[1],
+            ];
             let Ok(ray) = camera.ray_in_world(pixel) else {
                 continue;
             };
@@ -114,8 +118,8 @@ mod tests {
         let normal = Vector3::new(0.0, 0.0, -1.0);
         let up = Vector3::new(0.0, -1.0, 0.0);
         for mask in [Mask::from_fn(128, 96, rectangle), ragged] {
-            let pane =
-                pane_from_mask(&mask, &camera, &Vector3::new(0.0, 0.0, 2.0), &normal, &up).unwrap();
+            let on_plane = Vector3::new(0.0, 0.0, 2.0);
+            let pane = pane_from_mask(&mask, [0, 0], &camera, (&on_plane, &normal), &up).unwrap();
             assert!((pane.area - 0.32).abs() < 1e-9, "{}", pane.area);
             assert!((pane.width - 0.8).abs() < 1e-9 && (pane.height - 0.4).abs() < 1e-9);
             assert!((pane.centroid - Vector3::new(-0.08, -0.16, 2.0)).norm() < 1e-9);
