@@ -9,7 +9,7 @@
 
 use nalgebra::Vector3;
 
-use super::pane::{FittedPane, convex_hull_2d, polygon_area_centroid};
+use super::pane::{FittedPane, convex_hull_2d, extent, polygon_area_centroid};
 use crate::model::{Camera, Mask};
 
 /// Rays meeting the plane at less than this cosine (about 87°) are left out: their cut
@@ -57,20 +57,12 @@ pub fn pane_from_mask(
     }
     let hull = convex_hull_2d(flat);
     let (area, [cx, cy]) = polygon_area_centroid(&hull)?;
-    let extent = |axis: usize| {
-        let (lo, hi) = hull
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-                (lo.min(p[axis]), hi.max(p[axis]))
-            });
-        hi - lo
-    };
     Some(FittedPane {
         centroid: on_plane + horizontal * cx + vertical * cy,
         normal: *normal,
         area,
-        width: extent(0),
-        height: extent(1),
+        width: extent(&hull, 0),
+        height: extent(&hull, 1),
     })
 }
 

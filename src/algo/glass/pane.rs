@@ -130,21 +130,23 @@ pub fn fit_pane_with_normal(
         .collect();
     let hull = convex_hull_2d(flat.clone());
     let (area, [cx, cy]) = polygon_area_centroid(&hull)?;
-    let extent = |axis: usize| {
-        let (lo, hi) = flat
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-                (lo.min(p[axis]), hi.max(p[axis]))
-            });
-        hi - lo
-    };
     Some(FittedPane {
         centroid: mean + horizontal * cx + vertical * cy,
         normal,
         area,
-        width: extent(0),
-        height: extent(1),
+        width: extent(&flat, 0),
+        height: extent(&flat, 1),
     })
+}
+
+/// How far `points` reach along `axis` (0 or 1).
+pub(super) fn extent(points: &[[f64; 2]], axis: usize) -> f64 {
+    let (lo, hi) = points
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(p[axis]), hi.max(p[axis]))
+        });
+    hi - lo
 }
 
 /// Counter-clockwise convex hull (Andrew's monotone chain).
