@@ -13,15 +13,15 @@
 //! along that normal holding the most frame points.
 //!
 //! The pane's outline ([`PaneOutline`]) is, by default, the mask's own edge: the rays
-//! through its boundary pixels cut by the pane's plane ([`outline`]), once the pixels that
-//! show something in front of the glass (the frame or wall a bleeding mask spills onto)
-//! are taken out of the mask. Seed 001's is the
-//! skeleton's (the frame points contracted by mean shift, [`skeleton`]; their Delaunay
-//! triangulation covers exactly their convex hull, whose area is the pane's), which lies on
-//! the frame bars, rounded at the corners: 3–20 % short on the scan demo. The plane sits
-//! on the glass where the scanner returned from it ([`PanePlane`]): through the skeleton's
-//! mean, as in the seed, the reveals pull the pane towards the room (its centre 4–8 cm
-//! off on the scan demo). The views of one window are averaged, frontal views weighing
+//! through its boundary pixels cut by the pane's plane ([`outline`]), once the mask is
+//! made the glass the scan shows up to its frame (the pixels that show something in front
+//! of the glass taken out, the neighbouring ones that show the glass or what is behind it
+//! taken in). Seed 001's is the skeleton's (the frame points contracted by mean shift,
+//! [`skeleton`]; their Delaunay triangulation covers exactly their convex hull, whose area
+//! is the pane's), which lies on the frame bars, rounded at the corners: 3–20 % short on
+//! the scan demo. The plane sits on the glass where the scanner returned from it
+//! ([`PanePlane`]): through the skeleton's mean, as in the seed, the reveals pull the pane
+//! towards the room (its centre 4–8 cm off on the scan demo). The views of one window are averaged, frontal views weighing
 //! most ([`merge_panes`]).
 //!
 //! Scale: the band and the wall's ring are shares of the mask's size in pixels, depth
@@ -101,8 +101,8 @@ pub struct GlassParams {
 /// What outlines a pane in its plane.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum PaneOutline {
-    /// The mask's boundary rays cut by the plane ([`outline`]), without the pixels that
-    /// show something in front of the glass: the glass's own edge.
+    /// The boundary rays of the glass the mask points at, bounded by the frame as the scan
+    /// shows it, cut by the plane ([`outline`]): the glass's own edge.
     #[default]
     Mask,
     /// Seed 001's: the convex hull of the frame skeleton ([`skeleton`]).
@@ -248,7 +248,7 @@ fn glass_region(
     let mask = view.mask;
     let (w, h) = (mask.width(), mask.height());
     // The work stays within the mask's box widened by the reach (a window is a small part
-    // of a 26 MP panorama): `crop` maps crop pixels to image pixels.
+    // of a 26 MP panorama); `image_pixel` maps the crop's pixels to the image's.
     let [x0, y0, x1, y1] = mask.bounds()?;
     let margin = reach.ceil() as u32 + 1;
     let (cx, cy) = (x0.saturating_sub(margin), y0.saturating_sub(margin));
