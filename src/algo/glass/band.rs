@@ -1,5 +1,6 @@
 //! The frame points of a window view: the index's points in the band along the mask's
-//! convex hull, per angular segment of the band the nearest depth cluster (seed 001).
+//! convex hull, per angular segment of the band the nearest depth cluster (seed 001); and
+//! the same of the ring beyond the band, the wall the window sits in.
 
 use nalgebra::Vector3;
 
@@ -15,77 +16,73 @@ struct BandPoint {
     depth: f64,
 }
 
-/// A window view's frame points and what lies inside its band.
+/// A window view's frame points, the wall around them and what lies inside its band.
 pub struct WindowBand {
     /// World positions of the frame points.
     pub frame: Vec<Vector3<f64>>,
+    /// World positions of the wall the window sits in: the ring beyond the band, out to
+    /// `surround_fraction` of the hull's equivalent diameter, whose plane is the pane's
+    /// orientation (per angular segment the nearest depth cluster, as the frame's).
+    pub surround: Vec<Vector3<f64>>,
     /// The mask's hull inside the band (where the glass is, away from the frame).
     pub inside: Mask,
 }
 
-/// The frame points of `view`, and its hull inside the band.
+/// The frame points of `view`, the wall around them, and its hull inside the band.
 pub fn frame_points(view: &WindowView<'_>, cloud: &PointCloud, params: &GlassParams) -> WindowBand {
     let hull = convex_hull_mask(view.mask);
     let area = hull.area();
     if area == 0 {
         return WindowBand {
             frame: Vec::new(),
+            surround: Vec::new(),
             inside: hull,
         };
     }
-    let band_px = (params.band_fraction * (area as f64).sqrt()).max(params.min_band_px);
-    let (band, inside) = band_and_inside(&hull, band_px as f32);
-    let frame = nearest_in(&band, &hull, view, cloud, params);
-    WindowBand { frame, inside }
-}
-
-/// The points of the ring around `view`'s window beyond the frame's band, out to
-/// `surround_fraction` of the hull's equivalent diameter: the wall the window sits in,
-/// whose plane is the pane's orientation (per angular segment the nearest depth cluster,
-/// as the frame's). Empty for an empty mask.
-pub fn surround_points(
-    view: &WindowView<'_>,
-    cloud: &PointCloud,
-    params: &GlassParams,
-) -> Vec<Vector3<f64>> {
-    let hull = convex_hull_mask(view.mask);
-    let area = hull.area();
-    if area == 0 {
-        return Vec::new();
-    }
     let side = (area as f64).sqrt();
     let band_px = (params.band_fraction * side).max(params.min_band_px);
-    let near = dilate(&hull, band_px as f32);
-    let far = dilate(
-        &hull,
-        (params.surround_fraction * side).max(band_px + 1.0) as f32,
-    );
-    let bytes = (far.as_slice().iter().zip(near.as_slice()))
-        .map(|(&f, &n)| f & (1 - n))
+    let (band, inside) = band_and_inside(&hull, band_px as f32);
+    let far_px = (params.surround_fraction * side).max(band_px + 1.0);
+    let far = dilate(&hull, far_px as f32);
+    // The band and what it encloses are the hull widened by the band: the ring is beyond.
+    let ring: Vec<u8> = (far.as_slice().iter())
+        .zip(band.as_slice().iter().zip(inside.as_slice()))
+        .map(|(&f, (&b, &i))| f & (1 - (b | i)))
         .collect();
-    let Some(ring) = Mask::from_binary(hull.width(), hull.height(), bytes) else {
-        return Vec::new();
-    };
-    nearest_in(&ring, &hull, view, cloud, params)
+    let centre = pixel_centroid(&hull);
+    let frame = nearest_in(&band, centre, view, cloud, params);
+    let surround = Mask::from_binary(hull.width(), hull.height(), ring)
+        .map(|ring| nearest_in(&ring, centre, view, cloud, params))
+        .unwrap_or_default();
+    WindowBand {
+        frame,
+        surround,
+        inside,
+    }
 }
 
-/// The index's points under `region`, cut into angular segments around `hull`'s centre,
-/// keeping the nearest depth cluster of each segment.
-fn nearest_in(
-    region: &Mask,
-    hull: &Mask,
-    view: &WindowView<'_>,
-    cloud: &PointCloud,
-    params: &GlassParams,
-) -> Vec<Vector3<f64>> {
-    let area = hull.area().max(1);
-    let w = hull.width() as usize;
+/// The mean pixel position (pixel centres) of a non-empty mask.
+fn pixel_centroid(mask: &Mask) -> (f64, f64) {
+    let w = mask.width() as usize;
     let (mut sx, mut sy) = (0.0, 0.0);
-    for (i, _) in hull.as_slice().iter().enumerate().filter(|(_, v)| **v != 0) {
+    for (i, _) in mask.as_slice().iter().enumerate().filter(|(_, v)| **v != 0) {
         sx += (i % w) as f64 + 0.5;
         sy += (i / w) as f64 + 0.5;
     }
-    let (cx, cy) = (sx / area as f64, sy / area as f64);
+    let area = mask.area().max(1) as f64;
+    (sx / area, sy / area)
+}
+
+/// The index's points under `region`, cut into angular segments around the hull's pixel
+/// centre `(cx, cy)`, keeping the nearest depth cluster of each segment.
+fn nearest_in(
+    region: &Mask,
+    (cx, cy): (f64, f64),
+    view: &WindowView<'_>,
+    cloud: &PointCloud,
+    params: &GlassParams,
+) -> Vec<Vector3<f64>> {
+    let w = region.width() as usize;
     let centre = view.camera.center_in_world();
     let segments = params.segments.max(1);
     let mut by_segment: Vec<Vec<BandPoint>> = (0..segments).map(|_| Vec::new()).collect();

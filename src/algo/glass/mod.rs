@@ -169,7 +169,11 @@ pub fn extract_pane(
     if touches_border(view.mask) {
         return None;
     }
-    let band::WindowBand { frame, inside } = band::frame_points(view, cloud, params);
+    let band::WindowBand {
+        frame,
+        surround: mut around,
+        inside,
+    } = band::frame_points(view, cloud, params);
     if frame.len() < 10 {
         return None;
     }
@@ -183,7 +187,6 @@ pub fn extract_pane(
     // The orientation from the wall around the window with the frame: the frame alone
     // is a thin ring whose reveals and grazing bars tilt its plane (by up to 6.4° on the
     // scan demo). Facing the camera, so the views of one pane agree.
-    let mut around = band::surround_points(view, cloud, params);
     around.extend_from_slice(&frame);
     let (normal, _) = pane::dominant_plane(&around, tolerance, &mut rng)?;
     let normal = if normal.dot(&(centre - frame[0])) < 0.0 {
