@@ -11,16 +11,20 @@
 //!   search over the sorted cell keys (levels ≥ 1).
 //! - A k-NN query scans the 3×3×3 block of cells around the query at level 0; the result
 //!   is exact when the k-th distance does not exceed the distance from the query to the
-//!   block's boundary, otherwise the search repeats one level coarser (cells twice as
-//!   large), up to one cell covering the whole grid.
+//!   block's boundary. Otherwise that distance (or, with fewer than k points in the
+//!   block, `k` points of the nearest cells of the first coarser block holding `k`) bounds
+//!   the search: the cells the ball of the bound touches are visited nearest first, and
+//!   only fine cells closer than the current k-th distance are scanned.
 //! - A radius query scans the 3×3×3 block at the first level whose cells are ≥ the radius.
 //! - Batched k-NN over the cloud's own points (`SpatialIndex::par_map_knn`) gathers the
-//!   candidates of a cell's block once for all of that cell's points.
+//!   candidates of a cell's block once for all of that cell's points, and widens the
+//!   block only by the cells a point's k-th candidate distance reaches (`batched_knn`).
 //!
 //! The cell size defaults to the value that puts about `target_points_per_cell` points
 //! in an occupied cell, found on a subsample under the assumption that scans sample
 //! surfaces (occupancy ∝ cell area). It only affects speed, never results.
 
+mod batched_knn;
 mod cell_table;
 mod isolated;
 mod levels;

@@ -2,8 +2,6 @@
 
 use std::ops::Range;
 
-use rayon::prelude::*;
-
 use super::{SpatialIndex, morton};
 use crate::util::prefetch::prefetch;
 
@@ -52,7 +50,7 @@ fn by_distance(a: &SlotNeighbor, b: &SlotNeighbor) -> std::cmp::Ordering {
 
 /// Reduces candidate keys `dist².to_bits() << 32 | slot` to the `k` smallest, ascending.
 /// Squared distances are never negative, so their bits order like the floats (NaN last).
-fn keep_k_smallest(keys: &mut Vec<u64>, k: usize) {
+pub(crate) fn keep_k_smallest(keys: &mut Vec<u64>, k: usize) {
     if keys.len() > k && k > 0 {
         keys.select_nth_unstable(k - 1);
     }
@@ -62,13 +60,13 @@ fn keep_k_smallest(keys: &mut Vec<u64>, k: usize) {
 
 impl SpatialIndex {
     /// Continuous grid coordinates of a local position.
-    fn grid_coords(&self, q: [f32; 3]) -> [f32; 3] {
+    pub(crate) fn grid_coords(&self, q: [f32; 3]) -> [f32; 3] {
         std::array::from_fn(|a| (q[a] - self.min[a]) / self.cell_size)
     }
 
     /// The level-`level` cell holding grid coordinates `g`, and the distance from `g`'s
     /// position to the boundary of the 3×3×3 block of such cells around it (metres).
-    fn block_at(&self, g: [f32; 3], level: u32) -> ([i64; 3], f32) {
+    pub(crate) fn block_at(&self, g: [f32; 3], level: u32) -> ([i64; 3], f32) {
         let scale = (1u64 << level) as f32;
         let center = g.map(|x| (x / scale).floor() as i64);
         let inside = (0..3)
@@ -182,9 +180,62 @@ impl SpatialIndex {
         center: [i64; 3],
         mut visit: impl FnMut(Range<usize>),
     ) {
-        for c in Self::block_coords(level, center) {
-            if let Some(range) = self.cell_range(level, c) {
-                visit(range);
+        self.for_block_cells(level, center, |_, ids| {
+            if !ids.is_empty() {
+                visit(self.slots_of_cells(ids));
+            }
+        });
+    }
+
+    /// Calls `visit(coordinates, fine-cell numbers)` for every level-`level` cell of the
+    /// 3×3×3 block around `center` inside the grid (in [`Self::block_coords`] order).
+    pub(crate) fn for_block_cells(
+        &self,
+        level: u32,
+        center: [i64; 3],
+        mut visit: impl FnMut([u32; 3], Range<usize>),
+    ) {
+        if level == 0 {
+            for c in Self::block_coords(0, center) {
+                visit(c, self.cell_ids(0, c));
+            }
+            return;
+        }
+        let limit = Self::max_coord(level);
+        if center.iter().any(|&v| v < -1 || v > limit + 1) {
+            return;
+        }
+        let corner = |d: i64| center.map(|v| (v + d).clamp(0, limit) as u32);
+        self.for_box_cells(level, corner(-1), corner(1), visit);
+    }
+
+    /// Calls `visit(coordinates, fine-cell numbers)` for every level-`level` cell with
+    /// coordinates from `lo` to `hi` (inclusive), z outermost and x innermost.
+    ///
+    /// The cells are found by binary search, first of the key range of the whole box
+    /// (Morton order grows with each coordinate, so its corners hold the smallest and
+    /// largest keys), then of each cell within that range: the searches of one box stay
+    /// within a few cache lines.
+    fn for_box_cells(
+        &self,
+        level: u32,
+        lo: [u32; 3],
+        hi: [u32; 3],
+        mut visit: impl FnMut([u32; 3], Range<usize>),
+    ) {
+        let shift = 3 * level;
+        let keys = &self.cell_keys;
+        let first = keys.partition_point(|&k| k < morton::encode(lo) << shift);
+        let end = first + keys[first..].partition_point(|&k| k < (morton::encode(hi) + 1) << shift);
+        let window = &keys[first..end];
+        for z in lo[2]..=hi[2] {
+            for y in lo[1]..=hi[1] {
+                for x in lo[0]..=hi[0] {
+                    let key = morton::encode([x, y, z]);
+                    let from = window.partition_point(|&k| k < key << shift);
+                    let to = from + window[from..].partition_point(|&k| k < (key + 1) << shift);
+                    visit([x, y, z], first + from..first + to);
+                }
             }
         }
     }
@@ -204,29 +255,143 @@ impl SpatialIndex {
     }
 
     /// The `k` nearest indexed points to `q` as (dist², slot), ascending.
+    ///
+    /// The 3×3×3 block of fine cells around `q` answers most queries. Otherwise a bound
+    /// on the k-th distance is found (that block's k-th candidate, or for a query with
+    /// few points near it, `k` points of the nearest cells of the first coarser block that
+    /// holds `k`), and the cells that the ball of that bound touches are searched
+    /// ([`Self::knn_within`]).
     pub(crate) fn knn_slots(&self, q: [f32; 3], k: usize, best: &mut Vec<SlotNeighbor>) {
         best.clear();
         if k == 0 || self.is_empty() || !q.iter().all(|c| c.is_finite()) {
             return;
         }
         let g = self.grid_coords(q);
-        for level in 0..=self.top_level {
-            best.clear();
-            let (center, margin) = self.block_at(g, level);
-            self.for_block(level, center, |range| {
-                for slot in range {
-                    push_top_k(best, k, (dist2(q, self.positions[slot]), slot as u32));
-                }
-            });
-            let covers_all = level == self.top_level && center.iter().all(|c| (-1..=1).contains(c));
-            if covers_all || (best.len() == k && best[k - 1].0 <= margin * margin) {
+        let (center, margin) = self.block_at(g, 0);
+        self.for_block(0, center, |range| {
+            for slot in range {
+                push_top_k(best, k, (dist2(q, self.positions[slot]), slot as u32));
+            }
+        });
+        if best.len() == k {
+            let reach2 = best[k - 1].0;
+            if reach2 > margin * margin {
+                self.knn_within(q, k, reach2, best);
+            }
+            return;
+        }
+        for level in 1..=self.top_level {
+            let (center, _) = self.block_at(g, level);
+            if let Some(reach2) = self.reach_bound(q, k, level, center) {
+                self.knn_within(q, k, reach2, best);
                 return;
             }
         }
+        // Fewer than k points in all, or a query far outside the grid. A point at a
+        // non-finite position is nobody's neighbour.
         best.clear();
         for (slot, p) in self.positions.iter().enumerate() {
-            push_top_k(best, k, (dist2(q, *p), slot as u32));
+            let d = dist2(q, *p);
+            if d.is_finite() {
+                push_top_k(best, k, (d, slot as u32));
+            }
         }
+    }
+
+    /// An upper bound on the squared distance from `q` to its k-th neighbour: the
+    /// farthest of `k` points taken from the occupied cells of the level-`level` block
+    /// around `center`, nearest cell first; `None` when the block holds fewer than `k`.
+    fn reach_bound(&self, q: [f32; 3], k: usize, level: u32, center: [i64; 3]) -> Option<f32> {
+        let mut cells: Vec<(f32, Range<usize>)> = Vec::with_capacity(27);
+        self.for_block_cells(level, center, |c, ids| {
+            if !ids.is_empty() {
+                cells.push((
+                    self.box_gap2(q, self.coarse_box(level, c)),
+                    self.slots_of_cells(ids),
+                ));
+            }
+        });
+        if cells.iter().map(|(_, slots)| slots.len()).sum::<usize>() < k {
+            return None;
+        }
+        cells.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        let mut reach2 = 0.0f32;
+        let mut taken = 0;
+        for (_, slots) in cells {
+            for slot in slots.take(k - taken) {
+                reach2 = reach2.max(dist2(q, self.positions[slot]));
+                taken += 1;
+            }
+            if taken == k {
+                break;
+            }
+        }
+        // A non-finite position must not make the bound useless.
+        reach2.is_finite().then_some(reach2)
+    }
+
+    /// The `k` nearest points to `q`, given that at least `k` lie within `reach2`
+    /// (squared): the cells of the first level at least half the bound wide that the
+    /// ball of the bound touches are visited nearest first, and only their fine cells
+    /// whose boxes come closer than the current k-th distance are scanned.
+    fn knn_within(&self, q: [f32; 3], k: usize, reach2: f32, best: &mut Vec<SlotNeighbor>) {
+        best.clear();
+        // Slack, so that rounding in a box's bounds never drops a cell holding a point at
+        // exactly the bound.
+        let slack = |d2: f32| d2 * (1.0 + 1e-5) + (self.cell_size * 1e-6).powi(2);
+        let reach = slack(reach2).sqrt();
+        let level = self.level_for_radius(0.5 * reach);
+        let size = self.cell_size * (1u64 << level) as f32;
+        let limit = Self::max_coord(level);
+        let at =
+            |a: usize, x: f32| ((x - self.min[a]) / size).floor().clamp(0.0, limit as f32) as u32;
+        let lo: [u32; 3] = std::array::from_fn(|a| at(a, q[a] - reach));
+        let hi: [u32; 3] = std::array::from_fn(|a| at(a, q[a] + reach));
+        let mut cells: Vec<(f32, [u32; 3], Range<usize>)> = Vec::new();
+        self.for_box_cells(level, lo, hi, |c, ids| {
+            let gap2 = self.box_gap2(q, self.coarse_box(level, c));
+            if !ids.is_empty() && gap2 <= slack(reach2) {
+                cells.push((gap2, c, ids));
+            }
+        });
+        cells.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        let bound = |best: &Vec<SlotNeighbor>| {
+            slack(if best.len() == k {
+                best[k - 1].0
+            } else {
+                reach2
+            })
+        };
+        for (gap2, coarse, ids) in cells {
+            if gap2 > bound(best) {
+                break;
+            }
+            for id in ids {
+                if self.box_gap2(q, self.cell_box_within(id, level, coarse)) > bound(best) {
+                    continue;
+                }
+                for slot in self.cell_slots(id) {
+                    let d = dist2(q, self.positions[slot]);
+                    if d <= reach2 {
+                        push_top_k(best, k, (d, slot as u32));
+                    }
+                }
+            }
+        }
+    }
+
+    /// The box of the level-`level` cell with grid coordinates `cell`.
+    fn coarse_box(&self, level: u32, cell: [u32; 3]) -> ([f32; 3], [f32; 3]) {
+        let size = self.cell_size * (1u64 << level) as f32;
+        let lo: [f32; 3] = std::array::from_fn(|a| self.min[a] + cell[a] as f32 * size);
+        (lo, lo.map(|x| x + size))
+    }
+
+    /// Squared distance from `q` to the box `(lo, hi)` (0 inside it).
+    fn box_gap2(&self, q: [f32; 3], (lo, hi): ([f32; 3], [f32; 3])) -> f32 {
+        (0..3)
+            .map(|a| (lo[a] - q[a]).max(q[a] - hi[a]).max(0.0).powi(2))
+            .sum()
     }
 
     /// The indexed points within `radius` of `q` as (dist², slot), in slot-range order.
@@ -277,110 +442,5 @@ impl SpatialIndex {
             index: self.original[slot as usize],
             dist2,
         }));
-    }
-
-    /// Runs `f(slot, neighbours)` for every indexed point with its `k` nearest neighbours
-    /// (itself included), in parallel; results come back in slot order.
-    ///
-    /// The candidates of a cell's 3×3×3 block are gathered once for all its points; a
-    /// point whose k-th neighbour could lie outside the block falls back to
-    /// [`Self::knn_slots`].
-    pub(crate) fn par_map_knn<T, F>(&self, k: usize, f: F) -> Vec<T>
-    where
-        T: Send + Default + Clone,
-        F: Fn(usize, &[SlotNeighbor]) -> T + Sync,
-    {
-        self.par_map_knn_pair(k, |slot, n| (f(slot, n), ())).0
-    }
-
-    /// [`Self::par_map_knn`] for an `f` with two results, returned as two columns in slot
-    /// order. Each is written in place: no column of pairs to split afterwards (which
-    /// would hold both columns' memory twice).
-    pub(crate) fn par_map_knn_pair<T, U, F>(&self, k: usize, f: F) -> (Vec<T>, Vec<U>)
-    where
-        T: Send + Default + Clone,
-        U: Send + Default + Clone,
-        F: Fn(usize, &[SlotNeighbor]) -> (T, U) + Sync,
-    {
-        const CELLS_PER_TASK: usize = 64;
-        let task_cells = |task: usize| {
-            task * CELLS_PER_TASK..((task + 1) * CELLS_PER_TASK).min(self.cell_keys.len())
-        };
-        // Each task owns the consecutive slots of its cells and writes their results in
-        // place: no per-task vectors to concatenate (a second copy of the output).
-        let mut results = (
-            vec![T::default(); self.len()],
-            vec![U::default(); self.len()],
-        );
-        let mut parts = Vec::new();
-        let mut rest = (results.0.as_mut_slice(), results.1.as_mut_slice());
-        for task in 0..self.cell_keys.len().div_ceil(CELLS_PER_TASK) {
-            let cells = task_cells(task);
-            let len = (self.cell_start[cells.end] - self.cell_start[cells.start]) as usize;
-            let (part_a, tail_a) = std::mem::take(&mut rest.0).split_at_mut(len);
-            let (part_b, tail_b) = std::mem::take(&mut rest.1).split_at_mut(len);
-            parts.push((part_a, part_b));
-            rest = (tail_a, tail_b);
-        }
-        parts.into_par_iter().enumerate().for_each(|(task, out)| {
-            let cells = task_cells(task);
-            let first_slot = self.cell_start[cells.start] as usize;
-            let mut candidate_slots: Vec<u32> = Vec::new();
-            let mut candidate_positions: Vec<[f32; 3]> = Vec::new();
-            let mut best = Vec::new();
-            let mut keys: Vec<u64> = Vec::new();
-            let mut distances: Vec<f32> = Vec::new();
-            let mut previous_kth2 = f32::INFINITY;
-            for cell in cells {
-                candidate_slots.clear();
-                candidate_positions.clear();
-                let center = morton::decode(self.cell_keys[cell]).map(i64::from);
-                self.for_block(0, center, |range| {
-                    candidate_slots.extend(range.start as u32..range.end as u32);
-                    candidate_positions.extend_from_slice(&self.positions[range]);
-                });
-                let own = self.cell_start[cell] as usize..self.cell_start[cell + 1] as usize;
-                for slot in own {
-                    let q = self.positions[slot];
-                    // Neighbouring points have similar k-th distances: keep only the
-                    // candidates within 1.5× the previous one (all of them if that
-                    // leaves fewer than k), so the selection works on few keys.
-                    distances.clear();
-                    distances.extend(candidate_positions.iter().map(|p| dist2(q, *p)));
-                    let mut cutoff = 2.25 * previous_kth2;
-                    loop {
-                        keys.clear();
-                        keys.extend(
-                            distances
-                                .iter()
-                                .zip(&candidate_slots)
-                                .filter(|(d, _)| **d <= cutoff)
-                                .map(|(d, &s)| u64::from(d.to_bits()) << 32 | u64::from(s)),
-                        );
-                        if keys.len() >= k || cutoff == f32::INFINITY {
-                            break;
-                        }
-                        cutoff = f32::INFINITY;
-                    }
-                    keep_k_smallest(&mut keys, k);
-                    if let Some(&last) = keys.last() {
-                        previous_kth2 = f32::from_bits((last >> 32) as u32);
-                    }
-                    best.clear();
-                    best.extend(
-                        keys.iter()
-                            .map(|&key| (f32::from_bits((key >> 32) as u32), key as u32))
-                            .filter(|n| !n.0.is_nan()),
-                    );
-                    let (_, margin) = self.block_at(self.grid_coords(q), 0);
-                    let exact = best.len() == k && best[k - 1].0 <= margin * margin;
-                    if !exact {
-                        self.knn_slots(q, k, &mut best);
-                    }
-                    (out.0[slot - first_slot], out.1[slot - first_slot]) = f(slot, &best);
-                }
-            }
-        });
-        results
     }
 }
