@@ -14,7 +14,7 @@ use nalgebra::Vector3;
 use serde::Serialize;
 
 use super::SceneArgs;
-use crate::algo::glass::see_through::keep_own_surface;
+use crate::algo::glass::see_through::keep_own_plane;
 use crate::algo::glass::{
     GlassPane, GlassParams, PaneOutline, PanePlane, WindowView, extract_pane, merge_panes,
 };
@@ -268,8 +268,13 @@ struct ObjectView<'a> {
     camera: &'a Camera,
 }
 
+/// One image's points of one object instance: its class, the points and their world
+/// positions.
+type InstanceView = (u16, Vec<u32>, Vec<Vector3<f64>>);
+
 /// Adds the points of every non-glass object instance of one image, each instance's
-/// see-through points found by their depth from this image's centre.
+/// see-through points found by where they lie behind its surface seen from this image's
+/// centre ([`keep_own_plane`]).
 fn collect_objects(
     scene: &Scene,
     view: &ObjectView<'_>,
@@ -279,7 +284,7 @@ fn collect_objects(
     out: &mut BTreeMap<u32, ObjectVotes>,
 ) {
     let centre = view.camera.center_in_world();
-    let mut here: BTreeMap<u16, (u16, Vec<u32>, Vec<f64>)> = BTreeMap::new();
+    let mut here: BTreeMap<u16, InstanceView> = BTreeMap::new();
     for &(point, pixel) in &view.index.point_pixel {
         let class = view.classes.values[pixel as usize];
         let instance = view.instances.values[pixel as usize];
@@ -287,15 +292,19 @@ fn collect_objects(
         if instance == 0 || class == glass || !is_object {
             continue;
         }
-        let depth = (cloud.world_position(point as usize) - centre).norm();
         let entry = here
             .entry(instance)
             .or_insert_with(|| (class, Vec::new(), Vec::new()));
         entry.1.push(point);
-        entry.2.push(depth);
+        entry.2.push(cloud.world_position(point as usize));
     }
-    for (instance, (class, points, depths)) in here {
-        let kept = keep_own_surface(&depths, params.depth_eps_fraction, params.min_points);
+    for (instance, (class, points, positions)) in here {
+        let kept = keep_own_plane(
+            &positions,
+            centre,
+            params.depth_eps_fraction,
+            params.min_points,
+        );
         let votes = &mut out
             .entry(u32::from(instance))
             .or_insert_with(|| (class, BTreeMap::new()))

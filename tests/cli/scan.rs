@@ -372,7 +372,8 @@ fn glass_panes_from_exact_and_dilated_masks_stay_within_their_margins() {
 #[test]
 fn a_glass_door_is_located_by_its_own_points_not_the_corridor_behind_it() {
     // Seed 001: 0.019 m with the see-through points removed, 0.46 m without. Measured here
-    // (seeds 17, 29): 0.020 / 0.012 m with, 0.48 / 0.45 m without.
+    // (seeds 17, 29): 0.002 / 0.003 m with, 0.48 / 0.45 m without; the depth clusters
+    // alone, which keep what the panel shows just behind an oblique leaf, 0.020 / 0.012 m.
     let dir = Scratch::new("scan-door");
     let (demo, panoramas) = scan_and_panoramas(&dir, 29);
     let (table, report) = (dir.path("glass.csv"), dir.path("glass.json"));
@@ -410,7 +411,7 @@ fn a_glass_door_is_located_by_its_own_points_not_the_corridor_behind_it() {
         if glass {
             assert_eq!(class, DOOR);
             doors += 1;
-            assert!(error("centroid") <= 0.04, "{object}");
+            assert!(error("centroid") <= 0.008, "{object}");
             assert!(
                 error("centroid_all") >= 0.3,
                 "the corridor pulls it without removal: {object}"

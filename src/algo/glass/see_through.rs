@@ -2,9 +2,38 @@
 //! glass panel lets the scanner see the room behind it, so the points its mask collects
 //! hold a second, farther depth cluster. The object keeps the nearest cluster that holds
 //! a real share of its points; what lies beyond it is removed.
+//!
+//! Seen obliquely, a door's own depths span far more than the gap behind its glass, and
+//! what the panel shows just behind the leaf (the reveals of the opening) falls within
+//! them. Where the positions are known ([`keep_own_plane`]), a view sees through the
+//! object and its nearest cluster is planar, depth is measured along the plane's normal
+//! instead: a point behind the plane by more than its own points' spread is not the
+//! object's.
+
+use nalgebra::Vector3;
 
 use super::dbscan::dbscan_1d;
+use crate::algo::damage::geometry::{Plane, fit_plane};
 use crate::algo::projection::Observation;
+
+/// The robust spread (1.4826 × the median absolute offset) of a planar object's own points
+/// from their plane is at most this share of their RMS distance from their mean; a less
+/// planar object keeps the depth rule.
+const PLANAR_SPREAD: f64 = 0.05;
+
+/// Fits of an object's plane, each to the points near the last.
+const PLANE_FITS: usize = 3;
+
+/// Spreads of offset within which a point takes part in the next fit (tighter than the
+/// tolerance: a wall a centimetre behind a sign's edge must not tilt the sign's plane).
+const REFIT_SPREADS: f64 = 2.0;
+
+/// Spreads of offset a point may lie behind its object's plane.
+const BEHIND_SPREADS: f64 = 4.0;
+
+/// Smallest tolerance behind the plane, as a share of the median range (a perfectly flat
+/// synthetic surface has no spread; this is a millimetre at a metre).
+const MIN_BEHIND_FRACTION: f64 = 1e-3;
 
 /// Share of an object's points its own surface holds at least (smaller near clusters are
 /// strays in front of it).
@@ -16,19 +45,102 @@ pub fn keep_own_surface(depths: &[f64], eps_fraction: f64, min_points: usize) ->
     if depths.is_empty() {
         return Vec::new();
     }
-    let mut sorted = depths.to_vec();
-    let mid = sorted.len() / 2;
-    let median = *sorted.select_nth_unstable_by(mid, f64::total_cmp).1;
-    let clusters = dbscan_1d(depths, eps_fraction * median, min_points);
-    let needed = (MIN_SHARE * depths.len() as f64).ceil() as usize;
-    let Some(own) = clusters.iter().find(|c| c.len() >= needed) else {
-        return (0..depths.len()).collect();
+    match own_cluster(depths, eps_fraction, min_points) {
+        Some(own) => {
+            let limit = own
+                .iter()
+                .map(|&k| depths[k])
+                .fold(f64::NEG_INFINITY, f64::max);
+            (0..depths.len()).filter(|&k| depths[k] <= limit).collect()
+        }
+        None => (0..depths.len()).collect(),
+    }
+}
+
+/// [`keep_own_surface`] for points whose positions are known, seen from `centre`: when
+/// something lies beyond the nearest cluster (the view sees through the object) and that
+/// cluster is planar, a point is kept unless it lies behind the plane (as seen from
+/// `centre`) by more than [`BEHIND_SPREADS`] spreads of the cluster's own offsets.
+pub fn keep_own_plane(
+    points: &[Vector3<f64>],
+    centre: Vector3<f64>,
+    eps_fraction: f64,
+    min_points: usize,
+) -> Vec<usize> {
+    let depths: Vec<f64> = points.iter().map(|p| (p - centre).norm()).collect();
+    let Some(own) = own_cluster(&depths, eps_fraction, min_points) else {
+        return (0..points.len()).collect();
     };
     let limit = own
         .iter()
         .map(|&k| depths[k])
         .fold(f64::NEG_INFINITY, f64::max);
-    (0..depths.len()).filter(|&k| depths[k] <= limit).collect()
+    if depths.iter().all(|&d| d <= limit) {
+        // Nothing lies beyond the object's own surface: this view sees nothing through it.
+        return (0..points.len()).collect();
+    }
+    let own_points: Vec<Vector3<f64>> = own.iter().map(|&k| points[k]).collect();
+    match own_plane(&own_points, centre, median(&depths)) {
+        Some((plane, behind)) => (0..points.len())
+            .filter(|&k| plane.signed_distance(&points[k]) >= -behind)
+            .collect(),
+        None => keep_own_surface(&depths, eps_fraction, min_points),
+    }
+}
+
+/// A planar cluster's plane, facing `centre`, and how far behind it a point of the
+/// cluster may lie; `None` when the cluster is not planar. The plane is fitted
+/// [`PLANE_FITS`] times, each time to the points within [`REFIT_SPREADS`] of the last, so
+/// that points seen through the glass that the depth clusters kept do not tilt it.
+fn own_plane(
+    own: &[Vector3<f64>],
+    centre: Vector3<f64>,
+    median_range: f64,
+) -> Option<(Plane, f64)> {
+    let mut inliers = own.to_vec();
+    let mut fitted = None;
+    for _ in 0..PLANE_FITS {
+        let mean = inliers.iter().sum::<Vector3<f64>>() / inliers.len().max(1) as f64;
+        let plane = fit_plane(&inliers, &(centre - mean))?;
+        let offsets: Vec<f64> = own.iter().map(|p| plane.signed_distance(p)).collect();
+        let spread = 1.4826 * median(&offsets.iter().map(|d| d.abs()).collect::<Vec<_>>());
+        let extent = (inliers
+            .iter()
+            .map(|p| (p - mean).norm_squared())
+            .sum::<f64>()
+            / inliers.len() as f64)
+            .sqrt();
+        let floor = MIN_BEHIND_FRACTION * median_range;
+        let behind = (BEHIND_SPREADS * spread).max(floor);
+        let refit = (REFIT_SPREADS * spread).max(floor);
+        inliers = own
+            .iter()
+            .zip(&offsets)
+            .filter(|(_, d)| d.abs() <= refit)
+            .map(|(p, _)| *p)
+            .collect();
+        fitted = Some((plane, behind, spread <= PLANAR_SPREAD * extent));
+    }
+    let (plane, behind, planar) = fitted?;
+    planar.then_some((plane, behind))
+}
+
+/// The median of `values` (0 when empty).
+fn median(values: &[f64]) -> f64 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    let mut sorted = values.to_vec();
+    let mid = sorted.len() / 2;
+    *sorted.select_nth_unstable_by(mid, f64::total_cmp).1
+}
+
+/// The object's own surface among depth clusters: the nearest that holds at least
+/// [`MIN_SHARE`] of the points, `None` when none does.
+fn own_cluster(depths: &[f64], eps_fraction: f64, min_points: usize) -> Option<Vec<usize>> {
+    let clusters = dbscan_1d(depths, eps_fraction * median(depths), min_points);
+    let needed = (MIN_SHARE * depths.len() as f64).ceil() as usize;
+    clusters.into_iter().find(|c| c.len() >= needed)
 }
 
 /// The points an image's instance mask puts in an instance although they lie behind its
@@ -78,6 +190,44 @@ mod tests {
         let kept = keep_own_surface(&depths, 0.02, 5);
         assert_eq!(kept, (0..70).collect::<Vec<_>>());
         assert_eq!(keep_own_surface(&leaf, 0.02, 5).len(), 70);
+    }
+
+    /// A door leaf on the plane y = 5, seen from 60° off its normal: its own ranges span
+    /// about 1 m, more than the 0.2 m from the leaf to the opening's reveal that its glass
+    /// panel shows, so the depth clusters keep the reveal; the plane does not.
+    #[test]
+    fn what_the_panel_shows_just_behind_an_oblique_leaf_is_removed_and_a_solid_leaf_kept() {
+        let mut rng = crate::util::rng::SplitMix64::new(3);
+        let mut noise = || 0.002 * (rng.unit_f32() as f64 - 0.5);
+        let leaf: Vec<Vector3<f64>> = (0..900)
+            .map(|k| {
+                let (u, v) = (f64::from(k % 30) / 29.0, f64::from(k / 30) / 29.0);
+                Vector3::new(u, 5.0 + noise(), 2.0 * v)
+            })
+            .collect();
+        let reveal: Vec<Vector3<f64>> = (0..60)
+            .map(|k| Vector3::new(1.0, 5.05 + 0.003 * f64::from(k), 0.8 + 0.01 * f64::from(k)))
+            .collect();
+        let corridor: Vec<Vector3<f64>> = (0..300)
+            .map(|k| Vector3::new(0.3 + 0.001 * f64::from(k), 7.2, 0.9 + 0.003 * f64::from(k)))
+            .collect();
+        let camera = Vector3::new(-2.9, 3.3, 1.0);
+        let seen = [leaf.clone(), reveal.clone(), corridor.clone()].concat();
+        let depths: Vec<f64> = seen.iter().map(|p| (p - camera).norm()).collect();
+        let by_depth = keep_own_surface(&depths, 0.02, 5);
+        assert!(
+            (leaf.len()..leaf.len() + reveal.len()).all(|k| by_depth.contains(&k)),
+            "the depth clusters keep the reveal (what this test is about)"
+        );
+        let kept = keep_own_plane(&seen, camera, 0.02, 5);
+        assert_eq!(kept, (0..leaf.len()).collect::<Vec<_>>());
+
+        // Nothing seen through: a solid leaf keeps everything, even a wall rim 1 cm behind.
+        let rim: Vec<Vector3<f64>> = (0..40)
+            .map(|k| Vector3::new(1.005, 5.01, 0.05 * f64::from(k)))
+            .collect();
+        let solid = [leaf.clone(), rim].concat();
+        assert_eq!(keep_own_plane(&solid, camera, 0.02, 5).len(), solid.len());
     }
 
     #[test]
