@@ -9,6 +9,7 @@ use std::borrow::Cow;
 use std::ops::ControlFlow;
 use std::time::Instant;
 
+use nalgebra::Vector3;
 use rayon::prelude::*;
 
 use super::evidence::{BOUNDARY_PX, BackgroundVotes};
@@ -741,8 +742,11 @@ fn map_images(
             // mask also collects what its glass lets through (the room behind a glass
             // door): those points take neither its class nor its id.
             if image.pixel_index.is_some() {
+                let slots = index.sorted_positions();
                 let through = see_through_points(
                     &objects.observations,
+                    |o| Vector3::from(slots[o.row as usize].map(f64::from)),
+                    image.camera.center_in_world() - cloud.origin,
                     SEE_THROUGH_EPS,
                     SEE_THROUGH_MIN_POINTS,
                 );

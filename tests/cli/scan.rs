@@ -477,7 +477,7 @@ fn masks_on_a_panorama_label_exactly_the_points_behind_their_pixels() {
 #[test]
 fn propagated_objects_keep_their_own_points_and_lose_what_their_glass_shows() {
     // Truth masks with instances on every synthesized image of seed 29: doors, boards and
-    // signs reach IoU 0.993–1.000 (seed 001: mIoU 0.83). Without the see-through removal
+    // signs reach IoU 0.997–1.000 (seed 001: mIoU 0.83). Without the see-through removal
     // the glass door's mask labels the corridor behind it: door IoU 0.90, and the
     // exterior seen through the windows takes the glass class (glass IoU 0.13, now 0.84).
     let dir = Scratch::new("scan-objects");

@@ -47,14 +47,19 @@ pub fn keep_own_surface(depths: &[f64], eps_fraction: f64, min_points: usize) ->
     }
     match own_cluster(depths, eps_fraction, min_points) {
         Some(own) => {
-            let limit = own
-                .iter()
-                .map(|&k| depths[k])
-                .fold(f64::NEG_INFINITY, f64::max);
+            let limit = farthest(depths, &own);
             (0..depths.len()).filter(|&k| depths[k] <= limit).collect()
         }
         None => (0..depths.len()).collect(),
     }
+}
+
+/// The largest of the depths of `members`.
+fn farthest(depths: &[f64], members: &[usize]) -> f64 {
+    members
+        .iter()
+        .map(|&k| depths[k])
+        .fold(f64::NEG_INFINITY, f64::max)
 }
 
 /// [`keep_own_surface`] for points whose positions are known, seen from `centre`: when
@@ -71,10 +76,7 @@ pub fn keep_own_plane(
     let Some(own) = own_cluster(&depths, eps_fraction, min_points) else {
         return (0..points.len()).collect();
     };
-    let limit = own
-        .iter()
-        .map(|&k| depths[k])
-        .fold(f64::NEG_INFINITY, f64::max);
+    let limit = farthest(&depths, &own);
     if depths.iter().all(|&d| d <= limit) {
         // Nothing lies beyond the object's own surface: this view sees nothing through it.
         return (0..points.len()).collect();
@@ -145,10 +147,12 @@ fn own_cluster(depths: &[f64], eps_fraction: f64, min_points: usize) -> Option<V
 
 /// The points an image's instance mask puts in an instance although they lie behind its
 /// own surface (seen through its glass), from the mask's observations (`class` holds the
-/// instance id; depth is `1 / pixels_per_m`, proportional to the range, which is all
-/// the relative clustering needs). Sorted.
+/// instance id), each at `position(observation)`, seen from `centre` ([`keep_own_plane`]).
+/// Sorted.
 pub fn see_through_points(
     observations: &[Observation],
+    position: impl Fn(&Observation) -> Vector3<f64>,
+    centre: Vector3<f64>,
     eps_fraction: f64,
     min_points: usize,
 ) -> Vec<u32> {
@@ -158,12 +162,9 @@ pub fn see_through_points(
     }
     let mut through = Vec::new();
     for seen in by_instance.values() {
-        let depths: Vec<f64> = seen
-            .iter()
-            .map(|o| 1.0 / f64::from(o.pixels_per_m.max(f32::MIN_POSITIVE)))
-            .collect();
+        let positions: Vec<Vector3<f64>> = seen.iter().map(|o| position(o)).collect();
         let mut kept = vec![false; seen.len()];
-        for k in keep_own_surface(&depths, eps_fraction, min_points) {
+        for k in keep_own_plane(&positions, centre, eps_fraction, min_points) {
             kept[k] = true;
         }
         through.extend(
@@ -232,23 +233,27 @@ mod tests {
 
     #[test]
     fn observations_behind_an_instance_surface_are_named_per_instance() {
-        // Instance 1: points 0–69 at 3 m, 70–99 at 5.8 m (behind its glass); instance 2:
-        // points 100–149 at 5.8 m only, its own surface. Depth enters as 1 / pixels per m.
-        let observe = |point: u32, class: u16, range: f32| Observation {
+        // Seen from the origin along +y. Instance 1: points 0–69 on its leaf at y = 3,
+        // 70–99 on a wall at y = 5.8 (behind its glass); instance 2: points 100–149 at
+        // y = 5.8 only, its own surface.
+        let observe = |point: u32, class: u16| Observation {
             point,
             row: point,
             class,
             view_cos: 1.0,
-            pixels_per_m: 1000.0 / range,
+            pixels_per_m: 1.0,
             boundary_px: 8,
         };
-        let mut seen: Vec<Observation> = (0..70)
-            .map(|p| observe(p, 1, 3.0 + 0.001 * p as f32))
+        let position = |o: &Observation| {
+            let p = f64::from(o.point);
+            let y = if o.point < 70 { 3.0 } else { 5.8 };
+            Vector3::new((p * 0.37).sin(), y, (p * 0.61).cos())
+        };
+        let seen: Vec<Observation> = (0..150)
+            .map(|p| observe(p, if p < 100 { 1 } else { 2 }))
             .collect();
-        seen.extend((70..100).map(|p| observe(p, 1, 5.8 + 0.001 * p as f32)));
-        seen.extend((100..150).map(|p| observe(p, 2, 5.8 + 0.001 * p as f32)));
         assert_eq!(
-            see_through_points(&seen, 0.02, 5),
+            see_through_points(&seen, position, Vector3::zeros(), 0.02, 5),
             (70..100).collect::<Vec<u32>>()
         );
     }

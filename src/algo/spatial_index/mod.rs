@@ -22,7 +22,9 @@
 //!
 //! The cell size defaults to the value that puts about `target_points_per_cell` points
 //! in an occupied cell, found on a subsample under the assumption that scans sample
-//! surfaces (occupancy ∝ cell area). It only affects speed, never results.
+//! surfaces (occupancy ∝ cell area). It never changes a query's result (neighbours, and so
+//! normals and spacing, are exact); region growing samples its colour models by cells
+//! (`growing::class_colours`), so its samples, and marginally what grows, follow it.
 
 mod batched_knn;
 mod cell_table;
