@@ -164,12 +164,13 @@ impl<'a> CellSearch<'a> {
     fn nearest(&mut self, slot: usize) -> &[SlotNeighbor] {
         let (index, k) = (self.index, self.k);
         let q = index.positions[slot];
-        // Keep only the candidates within 1.5× the previous k-th distance (all of them if
-        // that leaves fewer than k), so the selection works on few keys.
+        // Keep only the candidates within 1.2× the previous k-th distance (within 2× if
+        // that leaves fewer than k, then all of them), so the selection works on few keys.
         self.distances.clear();
         self.distances
             .extend(self.candidate_positions.iter().map(|p| dist2(q, *p)));
-        let mut cutoff = 2.25 * self.previous_kth2;
+        let mut cutoff = 1.44 * self.previous_kth2;
+        let mut widened = false;
         loop {
             self.keys.clear();
             self.keys.extend(
@@ -182,7 +183,12 @@ impl<'a> CellSearch<'a> {
             if self.keys.len() >= k || cutoff == f32::INFINITY {
                 break;
             }
-            cutoff = f32::INFINITY;
+            cutoff = if widened {
+                f32::INFINITY
+            } else {
+                4.0 * self.previous_kth2
+            };
+            widened = true;
         }
         keep_k_smallest(&mut self.keys, k);
         let kth2 = self.kth2();
