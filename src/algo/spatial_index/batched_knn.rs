@@ -13,7 +13,7 @@ use std::ops::Range;
 
 use rayon::prelude::*;
 
-use super::query::{SlotNeighbor, dist2, keep_k_smallest};
+use super::query::{SlotNeighbor, box_gap2, dist2, keep_k_smallest};
 use super::{SpatialIndex, morton};
 
 /// Fine cells per parallel task.
@@ -233,10 +233,6 @@ impl<'a> CellSearch<'a> {
             return false;
         }
         let limit = SpatialIndex::max_coord(0);
-        let cell_gap = |a: usize, c: i64| {
-            let lo = index.min[a] + c as f32 * index.cell_size;
-            (lo - q[a]).max(q[a] - (lo + index.cell_size)).max(0.0)
-        };
         for z in span[2].0.max(0)..=span[2].1.min(limit) {
             for y in span[1].0.max(0)..=span[1].1.min(limit) {
                 for x in span[0].0.max(0)..=span[0].1.min(limit) {
@@ -244,11 +240,11 @@ impl<'a> CellSearch<'a> {
                     if (0..3).all(|a| (c[a] - self.centre[a]).abs() <= 1) {
                         continue;
                     }
-                    let gap2: f32 = (0..3).map(|a| cell_gap(a, c[a]).powi(2)).sum();
-                    if gap2 > reach * reach {
+                    let c = c.map(|v| v as u32);
+                    if box_gap2(q, index.coarse_box(0, c)) > reach * reach {
                         continue;
                     }
-                    let range = self.near.slots(index, c.map(|v| v as u32));
+                    let range = self.near.slots(index, c);
                     for slot in range {
                         let d2 = dist2(q, index.positions[slot]);
                         if d2 <= reach2 {

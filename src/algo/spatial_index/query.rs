@@ -43,6 +43,13 @@ fn push_top_k(best: &mut Vec<SlotNeighbor>, k: usize, candidate: SlotNeighbor) {
     best.insert(at, candidate);
 }
 
+/// Squared distance from `q` to the box `(lo, hi)` (0 inside it).
+pub(crate) fn box_gap2(q: [f32; 3], (lo, hi): ([f32; 3], [f32; 3])) -> f32 {
+    (0..3)
+        .map(|a| (lo[a] - q[a]).max(q[a] - hi[a]).max(0.0).powi(2))
+        .sum()
+}
+
 /// Total order on candidates: distance, then slot.
 fn by_distance(a: &SlotNeighbor, b: &SlotNeighbor) -> std::cmp::Ordering {
     a.0.total_cmp(&b.0).then(a.1.cmp(&b.1))
@@ -154,10 +161,7 @@ impl SpatialIndex {
 
     /// The axis-aligned box of the level-`level` cell holding fine cell `id`.
     pub(crate) fn level_box(&self, id: usize, level: u32) -> ([f32; 3], [f32; 3]) {
-        let size = self.cell_size * (1u64 << level) as f32;
-        let c = self.coarse_coords(id, level);
-        let lo: [f32; 3] = std::array::from_fn(|a| self.min[a] + c[a] as f32 * size);
-        (lo, lo.map(|x| x + size))
+        self.coarse_box(level, self.coarse_coords(id, level))
     }
 
     /// The first level whose cells are at least `radius` wide (capped at the top level).
@@ -306,7 +310,7 @@ impl SpatialIndex {
         self.for_block_cells(level, center, |c, ids| {
             if !ids.is_empty() {
                 cells.push((
-                    self.box_gap2(q, self.coarse_box(level, c)),
+                    box_gap2(q, self.coarse_box(level, c)),
                     self.slots_of_cells(ids),
                 ));
             }
@@ -349,7 +353,7 @@ impl SpatialIndex {
         let hi: [u32; 3] = std::array::from_fn(|a| at(a, q[a] + reach));
         let mut cells: Vec<(f32, [u32; 3], Range<usize>)> = Vec::new();
         self.for_box_cells(level, lo, hi, |c, ids| {
-            let gap2 = self.box_gap2(q, self.coarse_box(level, c));
+            let gap2 = box_gap2(q, self.coarse_box(level, c));
             if !ids.is_empty() && gap2 <= slack(reach2) {
                 cells.push((gap2, c, ids));
             }
@@ -367,7 +371,7 @@ impl SpatialIndex {
                 break;
             }
             for id in ids {
-                if self.box_gap2(q, self.cell_box_within(id, level, coarse)) > bound(best) {
+                if box_gap2(q, self.cell_box_within(id, level, coarse)) > bound(best) {
                     continue;
                 }
                 for slot in self.cell_slots(id) {
@@ -381,17 +385,10 @@ impl SpatialIndex {
     }
 
     /// The box of the level-`level` cell with grid coordinates `cell`.
-    fn coarse_box(&self, level: u32, cell: [u32; 3]) -> ([f32; 3], [f32; 3]) {
+    pub(crate) fn coarse_box(&self, level: u32, cell: [u32; 3]) -> ([f32; 3], [f32; 3]) {
         let size = self.cell_size * (1u64 << level) as f32;
         let lo: [f32; 3] = std::array::from_fn(|a| self.min[a] + cell[a] as f32 * size);
         (lo, lo.map(|x| x + size))
-    }
-
-    /// Squared distance from `q` to the box `(lo, hi)` (0 inside it).
-    fn box_gap2(&self, q: [f32; 3], (lo, hi): ([f32; 3], [f32; 3])) -> f32 {
-        (0..3)
-            .map(|a| (lo[a] - q[a]).max(q[a] - hi[a]).max(0.0).powi(2))
-            .sum()
     }
 
     /// The indexed points within `radius` of `q` as (dist², slot), in slot-range order.
