@@ -106,6 +106,20 @@ pub fn mean(points: &[Vector3<f64>]) -> Option<Vector3<f64>> {
     Some(sum / points.len() as f64)
 }
 
+/// Root-mean-square distance of the points from `centre` (0 when empty): a set's size
+/// that a few far points do not set alone.
+pub fn rms_distance(points: &[Vector3<f64>], centre: &Vector3<f64>) -> f64 {
+    if points.is_empty() {
+        return 0.0;
+    }
+    (points
+        .iter()
+        .map(|p| (p - centre).norm_squared())
+        .sum::<f64>()
+        / points.len() as f64)
+        .sqrt()
+}
+
 /// Least-squares plane through the points (normal = eigenvector of the smallest eigenvalue of
 /// the covariance), oriented so that `normal · up ≥ 0`. `None` for fewer than three points or
 /// points that do not span a plane.

@@ -39,6 +39,7 @@ pub mod skeleton;
 use nalgebra::Vector3;
 use serde::Serialize;
 
+use crate::algo::damage::geometry::rms_distance;
 use crate::model::{Camera, Mask, NO_POINT, PixelIndex, PointCloud};
 use dbscan::dbscan_1d;
 
@@ -343,12 +344,7 @@ fn pane_anchor(
         .map(|&k| normal.dot(&(points[k] - on_frame)))
         .sum::<f64>()
         / nearest.len() as f64;
-    let size = (frame
-        .iter()
-        .map(|p| (p - on_frame).norm_squared())
-        .sum::<f64>()
-        / frame.len() as f64)
-        .sqrt();
+    let size = rms_distance(frame, &on_frame);
     if offset.abs() <= PANE_RETURN_REACH * size {
         on_frame + normal * offset
     } else {

@@ -13,7 +13,7 @@
 use nalgebra::Vector3;
 
 use super::dbscan::dbscan_1d;
-use crate::algo::damage::geometry::{Plane, fit_plane};
+use crate::algo::damage::geometry::{Plane, fit_plane, rms_distance};
 use crate::algo::projection::Observation;
 
 /// The robust spread (1.4826 × the median absolute offset) of a planar object's own points
@@ -106,12 +106,7 @@ fn own_plane(
         let plane = fit_plane(&inliers, &(centre - mean))?;
         let offsets: Vec<f64> = own.iter().map(|p| plane.signed_distance(p)).collect();
         let spread = 1.4826 * median(&offsets.iter().map(|d| d.abs()).collect::<Vec<_>>());
-        let extent = (inliers
-            .iter()
-            .map(|p| (p - mean).norm_squared())
-            .sum::<f64>()
-            / inliers.len() as f64)
-            .sqrt();
+        let extent = rms_distance(&inliers, &mean);
         let floor = MIN_BEHIND_FRACTION * median_range;
         let behind = (BEHIND_SPREADS * spread).max(floor);
         let refit = (REFIT_SPREADS * spread).max(floor);
