@@ -25,7 +25,8 @@ const PLANAR_SPREAD: f64 = 0.05;
 const PLANE_FITS: usize = 3;
 
 /// Spreads of offset within which a point takes part in the next fit (tighter than the
-/// tolerance: a wall a centimetre behind a sign's edge must not tilt the sign's plane).
+/// tolerance: what lies a little behind the object's edge, such as its wall, must not tilt
+/// its plane).
 const REFIT_SPREADS: f64 = 2.0;
 
 /// Spreads of offset a point may lie behind its object's plane.
