@@ -40,21 +40,6 @@ const MIN_BEHIND_FRACTION: f64 = 1e-3;
 /// strays in front of it).
 const MIN_SHARE: f64 = 0.2;
 
-/// Indices of the points to keep, given their depths from the image's optic centre
-/// (`eps_fraction` of the median depth separates depth clusters, as for glass frames).
-pub fn keep_own_surface(depths: &[f64], eps_fraction: f64, min_points: usize) -> Vec<usize> {
-    if depths.is_empty() {
-        return Vec::new();
-    }
-    match own_cluster(depths, eps_fraction, min_points) {
-        Some(own) => {
-            let limit = farthest(depths, &own);
-            (0..depths.len()).filter(|&k| depths[k] <= limit).collect()
-        }
-        None => (0..depths.len()).collect(),
-    }
-}
-
 /// The largest of the depths of `members`.
 fn farthest(depths: &[f64], members: &[usize]) -> f64 {
     members
@@ -63,16 +48,21 @@ fn farthest(depths: &[f64], members: &[usize]) -> f64 {
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
-/// [`keep_own_surface`] for points whose positions are known, seen from `centre`: when
-/// something lies beyond the nearest cluster (the view sees through the object) and that
-/// cluster is planar, a point is kept unless it lies behind the plane (as seen from
-/// `centre`) by more than [`BEHIND_SPREADS`] spreads of the cluster's own offsets.
+/// Indices of the points of one object in one view to keep, seen from `centre` (the
+/// image's optic centre; `eps_fraction` of the median range separates depth clusters, as
+/// for glass frames). The object's own surface is its nearest depth cluster; nothing
+/// beyond it is kept. When something does lie beyond (the view sees through the object)
+/// and that cluster is planar, a point is kept unless it lies behind the plane (as seen
+/// from `centre`) by more than [`BEHIND_SPREADS`] spreads of the cluster's own offsets.
 pub fn keep_own_plane(
     points: &[Vector3<f64>],
     centre: Vector3<f64>,
     eps_fraction: f64,
     min_points: usize,
 ) -> Vec<usize> {
+    if points.is_empty() {
+        return Vec::new();
+    }
     let depths: Vec<f64> = points.iter().map(|p| (p - centre).norm()).collect();
     let Some(own) = own_cluster(&depths, eps_fraction, min_points) else {
         return (0..points.len()).collect();
@@ -87,7 +77,7 @@ pub fn keep_own_plane(
         Some((plane, behind)) => (0..points.len())
             .filter(|&k| plane.signed_distance(&points[k]) >= -behind)
             .collect(),
-        None => keep_own_surface(&depths, eps_fraction, min_points),
+        None => (0..points.len()).filter(|&k| depths[k] <= limit).collect(),
     }
 }
 
@@ -180,13 +170,19 @@ mod tests {
 
     #[test]
     fn the_room_behind_a_glass_panel_is_removed_and_a_solid_door_kept_whole() {
-        // A door leaf at 3.0–3.3 m and 30 % of its mask's points 2.5 m behind it.
-        let leaf: Vec<f64> = (0..70).map(|k| 3.0 + 0.3 * f64::from(k) / 70.0).collect();
-        let mut depths = leaf.clone();
-        depths.extend((0..30).map(|k| 5.8 + 0.01 * f64::from(k)));
-        let kept = keep_own_surface(&depths, 0.02, 5);
+        // Seen from the origin: a door leaf on y = 3 and 30 % of its mask's points 2.8 m
+        // behind it.
+        let leaf: Vec<Vector3<f64>> = (0..70)
+            .map(|k| {
+                let (u, v) = (f64::from(k % 10) / 9.0, f64::from(k / 10) / 6.0);
+                Vector3::new(u - 0.5, 3.0, 2.0 * v - 1.0)
+            })
+            .collect();
+        let mut seen = leaf.clone();
+        seen.extend((0..30).map(|k| Vector3::new(0.01 * f64::from(k), 5.8, 0.3)));
+        let kept = keep_own_plane(&seen, Vector3::zeros(), 0.02, 5);
         assert_eq!(kept, (0..70).collect::<Vec<_>>());
-        assert_eq!(keep_own_surface(&leaf, 0.02, 5).len(), 70);
+        assert_eq!(keep_own_plane(&leaf, Vector3::zeros(), 0.02, 5).len(), 70);
     }
 
     /// A door leaf on the plane y = 5, seen from 60° off its normal: its own ranges span
@@ -211,9 +207,10 @@ mod tests {
         let camera = Vector3::new(-2.9, 3.3, 1.0);
         let seen = [leaf.clone(), reveal.clone(), corridor.clone()].concat();
         let depths: Vec<f64> = seen.iter().map(|p| (p - camera).norm()).collect();
-        let by_depth = keep_own_surface(&depths, 0.02, 5);
+        let own = own_cluster(&depths, 0.02, 5).unwrap();
+        let limit = farthest(&depths, &own);
         assert!(
-            (leaf.len()..leaf.len() + reveal.len()).all(|k| by_depth.contains(&k)),
+            (leaf.len()..leaf.len() + reveal.len()).all(|k| depths[k] <= limit),
             "the depth clusters keep the reveal (what this test is about)"
         );
         let kept = keep_own_plane(&seen, camera, 0.02, 5);
