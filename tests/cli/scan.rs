@@ -2,8 +2,8 @@
 //! --scan`, seeds other than the ones its defaults were explored on): stations read from
 //! the demo's E57 files, panoramas and virtual views with their pixel ↔ point index
 //! (checked both ways, the views against OpenCV's projection), masks mapped back through
-//! the index, glass panes from exact and dilated masks, and a glass door located by its
-//! own points.
+//! the index, glass panes from exact, dilated and eroded masks, and a glass door located by
+//! its own points.
 
 use std::path::{Path, PathBuf};
 
@@ -238,8 +238,13 @@ fn panorama_pixels_and_points_name_each_other_and_views_project_as_opencv() {
     );
 }
 
-/// Writes the demo's masks with the glass class (and its instances) dilated by `radius` px.
-fn dilated_glass_masks(demo: &Path, out: &Path, radius: u32) {
+/// Writes the demo's masks, each class image and its instance image rewritten by
+/// `perturb` into a new pair.
+fn perturbed_masks(
+    demo: &Path,
+    out: &Path,
+    perturb: impl Fn(&LabelImage, &LabelImage) -> (LabelImage, Vec<u16>),
+) {
     std::fs::create_dir_all(out.join("instances")).unwrap();
     let masks = demo.join("gt/masks");
     for entry in std::fs::read_dir(&masks).unwrap().flatten() {
@@ -256,9 +261,17 @@ fn dilated_glass_masks(demo: &Path, out: &Path, radius: u32) {
                 values,
             }
         };
-        let classes = read(&path);
-        let instances = read(&masks.join("instances").join(name));
-        let grown = ashlar::demo::perturb::dilated(&classes, &[GLASS], radius);
+        let (classes, ids) = perturb(&read(&path), &read(&masks.join("instances").join(name)));
+        let (w, h) = (classes.width, classes.height);
+        write_label_png(&out.join(name), w, h, &classes.values).unwrap();
+        write_label_png(&out.join("instances").join(name), w, h, &ids).unwrap();
+    }
+}
+
+/// Writes the demo's masks with the glass class (and its instances) dilated by `radius` px.
+fn dilated_glass_masks(demo: &Path, out: &Path, radius: u32) {
+    perturbed_masks(demo, out, |classes, instances| {
+        let grown = ashlar::demo::perturb::dilated(classes, &[GLASS], radius);
         // Each grown glass pixel takes the instance of the nearest original glass pixel.
         let glass_ids: Vec<u16> = (0..classes.values.len())
             .filter(|&i| classes.values[i] == GLASS)
@@ -291,15 +304,17 @@ fn dilated_glass_masks(demo: &Path, out: &Path, radius: u32) {
                 }
             })
             .collect();
-        write_label_png(&out.join(name), grown.width, grown.height, &grown.values).unwrap();
-        write_label_png(
-            &out.join("instances").join(name),
-            grown.width,
-            grown.height,
-            &ids,
-        )
-        .unwrap();
-    }
+        (grown, ids)
+    });
+}
+
+/// Writes the demo's masks with the glass class eroded by `radius` px (its rim takes the
+/// frame's class; a window's instance covers its frame too, so the instances stay).
+fn eroded_glass_masks(demo: &Path, out: &Path, radius: u32) {
+    perturbed_masks(demo, out, |classes, instances| {
+        let shrunk = ashlar::demo::perturb::eroded(classes, &[GLASS], radius);
+        (shrunk, instances.values.clone())
+    });
 }
 
 /// `ashlar glass` with `masks` (and `extra` arguments), then `ashlar evaluate` against the
@@ -321,29 +336,41 @@ fn glass_errors(
 }
 
 #[test]
-fn glass_panes_from_exact_and_dilated_masks_stay_within_their_margins() {
-    // Measured on seeds 17 and 29 (BENCHMARKS.md): exact masks up to 0.020 m, 0.05°,
-    // 2.9 %; glass masks dilated by 3 px up to 0.027 m, 0.01°, 4.8 % (the bleed onto the
-    // frame is taken back: 36 % without). Seed 001 reports 0.09 m, 3.14° and 0.27 m². The
-    // angle margin catches a normal from the frame ring alone (up to 2.7° on these seeds),
-    // the area margins the skeleton's outline (6.3 % exact, 21 % dilated) and a mask taken
-    // as it is, and the localization margins a pipeline that loses the frame (the band
-    // misses it, or the far cluster wins): that moves panes by metres. With the plane
-    // through the frame skeleton, as in seed 001, the reveals pull each pane 4–6 cm
-    // towards the room (mean 0.034 m with exact masks); on its glass it is a fifth of that.
+fn glass_panes_from_exact_dilated_and_eroded_masks_stay_within_their_margins() {
+    // Measured on seeds 17 and 29 (BENCHMARKS.md): exact masks up to 0.009 m, 0.03°,
+    // 1.7 %; glass masks dilated by 3 px up to 0.014 m, 0.00°, 1.6 % (the bleed onto the
+    // frame is taken back: 36 % without; with the glass's edges on the pixels' whole sides
+    // and the frame's sides within the plane's inlier distance taken for glass, 4.8 %);
+    // eroded by 3 px up to 0.016 m, 0.18°, 1.6 %, with no pane lost or added (a band as
+    // wide outside the hull as inside misses the frame there: panes placed 17 m out,
+    // panes from views of a window cut by the image's edge). Seed 001 reports 0.09 m,
+    // 3.14° and 0.27 m². The angle margin catches a normal from the frame ring alone (up
+    // to 2.7° on these seeds), the area margins the skeleton's outline (5.5 % exact, 21 %
+    // dilated) and a mask taken as it is, and the localization margins a pipeline that
+    // loses the frame (the band misses it, or the far cluster wins): that moves panes by
+    // metres. With the plane through the frame skeleton, as in seed 001, the reveals pull
+    // each pane 4–6 cm towards the room (mean 0.034 m with exact masks); on its glass it
+    // is a fifth of that.
     for seed in [17, 29] {
         let dir = Scratch::new(&format!("scan-glass-{seed}"));
         let (demo, panoramas) = scan_and_panoramas(&dir, seed);
-        let dilated = dir.path("dilated");
+        let (dilated, eroded) = (dir.path("dilated"), dir.path("eroded"));
         dilated_glass_masks(&demo, &dilated, 3);
+        eroded_glass_masks(&demo, &eroded, 3);
         for (tag, masks, [loc, angle, area]) in [
-            ("exact", demo.join("gt/masks"), [0.03, 0.5, 5.0]),
-            ("dilated", dilated, [0.06, 0.5, 10.0]),
+            ("exact", demo.join("gt/masks"), [0.02, 0.3, 3.5]),
+            ("dilated", dilated, [0.025, 0.3, 3.5]),
+            ("eroded", eroded, [0.03, 0.5, 3.5]),
         ] {
             let e = glass_errors(&dir, &demo, &panoramas, &masks, tag, &[]);
+            let count = |key: &str| e[key].as_u64();
             assert_eq!(
-                (e["true_panes"].as_u64(), e["found"].as_u64()),
-                (Some(3), Some(3)),
+                (
+                    count("true_panes"),
+                    count("found"),
+                    count("predicted_panes")
+                ),
+                (Some(3), Some(3), Some(3)),
                 "seed {seed} {tag}: {e}"
             );
             let max = |key: &str| e[key]["max"].as_f64().unwrap();

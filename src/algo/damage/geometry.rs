@@ -216,6 +216,13 @@ pub fn random_subset(points: &[Vector3<f64>], count: usize) -> Vec<Vector3<f64>>
     order[..count].iter().map(|&i| points[i]).collect()
 }
 
+/// The robust spread of offsets about zero: 1.4826 × their median absolute value (the
+/// standard deviation for normal noise, unmoved by a minority of outliers); 0 when empty.
+pub fn robust_spread(offsets: &[f64]) -> f64 {
+    let magnitudes: Vec<f64> = offsets.iter().map(|d| d.abs()).collect();
+    1.4826 * median(&magnitudes).unwrap_or(0.0)
+}
+
 /// The median of a slice (`None` when empty); sorts a copy.
 pub fn median(values: &[f64]) -> Option<f64> {
     let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();

@@ -5,10 +5,28 @@
 use nalgebra::Vector3;
 
 use super::dbscan::dbscan_1d;
-use super::{GlassParams, WindowView};
+use super::{GlassParams, PaneOutline, WindowView};
 use crate::algo::segment::edit::dilate;
 use crate::algo::segment::edit::hull::{band_and_inside, convex_hull_mask};
 use crate::model::{Mask, PointCloud};
+
+/// How far the band reaches outside the hull, in multiples of its reach inside, for the
+/// mask's outline. A mask that stops short of its frame (eroded by 3 px against a 2 px
+/// reach on the scan demo's panoramas) otherwise leaves the frame out of the band, whose
+/// nearest depth cluster is then what the window shows behind it (the pane was placed
+/// 17 m out, or lost). Seed 001's skeleton outline keeps the seed's even band: the
+/// skeleton follows the band outwards.
+const OUTWARD_BANDS: f64 = 2.0;
+
+/// How far the band reaches into and out of a mask's hull of `area` pixels, in pixels.
+pub fn band_reach(area: usize, params: &GlassParams) -> (f64, f64) {
+    let inward = (params.band_fraction * (area as f64).sqrt()).max(params.min_band_px);
+    let outward = match params.outline {
+        PaneOutline::Mask => OUTWARD_BANDS * inward,
+        PaneOutline::Skeleton => inward,
+    };
+    (inward, outward)
+}
 
 /// A point of the band.
 struct BandPoint {
@@ -40,9 +58,9 @@ pub fn frame_points(view: &WindowView<'_>, cloud: &PointCloud, params: &GlassPar
         };
     }
     let side = (area as f64).sqrt();
-    let band_px = (params.band_fraction * side).max(params.min_band_px);
-    let (band, inside) = band_and_inside(&hull, band_px as f32);
-    let far_px = (params.surround_fraction * side).max(band_px + 1.0);
+    let (band_px, outward_px) = band_reach(area, params);
+    let (band, inside) = band_and_inside(&hull, band_px as f32, outward_px as f32);
+    let far_px = (params.surround_fraction * side).max(outward_px + 1.0);
     let far = dilate(&hull, far_px as f32);
     // The band and what it encloses are the hull widened by the band: the ring is beyond.
     let ring: Vec<u8> = (far.as_slice().iter())

@@ -13,16 +13,18 @@
 //! along that normal holding the most frame points.
 //!
 //! The pane's outline ([`PaneOutline`]) is, by default, the mask's own edge: the rays
-//! through its boundary pixels cut by the pane's plane ([`outline`]), once the mask is
-//! made the glass the scan shows up to its frame (the pixels that show something in front
-//! of the glass taken out, the neighbouring ones that show the glass or what is behind it
-//! taken in). Seed 001's is the skeleton's (the frame points contracted by mean shift,
+//! through its boundary cut by the pane's plane ([`outline`]), once the mask is made the
+//! glass the scan shows up to its frame ([`region`]: the pixels that show something in
+//! front of the glass taken out, the neighbouring ones that show the glass or what is
+//! behind it taken in, the edge between them midway between the two points' lines of
+//! sight). Seed 001's is the skeleton's (the frame points contracted by mean shift,
 //! [`skeleton`]; their Delaunay triangulation covers exactly their convex hull, whose area
-//! is the pane's), which lies on the frame bars, rounded at the corners: 3–20 % short on
+//! is the pane's), which lies on the frame bars, rounded at the corners: 3–15 % short on
 //! the scan demo. The plane sits on the glass where the scanner returned from it
 //! ([`PanePlane`]): through the skeleton's mean, as in the seed, the reveals pull the pane
-//! towards the room (its centre 4–8 cm off on the scan demo). The views of one window are averaged, frontal views weighing
-//! most ([`merge_panes`]).
+//! towards the room (its centre 4–8 cm off on the scan demo). The views of one window are
+//! merged by their weighted medians, frontal views weighing most ([`merge_panes`]): a
+//! grazing view's pane may sit on the wall.
 //!
 //! Scale: the band and the wall's ring are shares of the mask's size in pixels, depth
 //! clusters are a share of the depth apart, the glass's reach a share of the frame's size,
@@ -33,13 +35,15 @@ pub mod band;
 pub mod dbscan;
 pub mod outline;
 pub mod pane;
+pub mod region;
 pub mod see_through;
 pub mod skeleton;
 
 use nalgebra::Vector3;
 use serde::Serialize;
 
-use crate::algo::damage::geometry::rms_distance;
+use crate::algo::damage::geometry::{rms_distance, robust_spread};
+use crate::algo::segment::edit::erode;
 use crate::model::{Camera, Mask, NO_POINT, PixelIndex, PointCloud};
 use dbscan::dbscan_1d;
 
@@ -76,9 +80,10 @@ pub struct ViewPane {
 /// Options of [`extract_pane`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GlassParams {
-    /// Band half-width as a share of the hull's equivalent diameter (√area) in pixels.
+    /// How far the band reaches into the hull (twice as far outside it), as a share of the
+    /// hull's equivalent diameter (√area) in pixels.
     pub band_fraction: f64,
-    /// Smallest band half-width, pixels.
+    /// Smallest reach of the band into the hull, pixels.
     pub min_band_px: f64,
     /// Angular segments of the band, each clustered on its own.
     pub segments: usize,
@@ -160,14 +165,15 @@ pub struct WindowView<'a> {
 }
 
 /// The pane of one window view, `None` when too few frame points are found or the mask
-/// touches the image's border (the window is cut off; a panorama's seam counts too).
+/// comes within its band's reach of the image's border (the window may be cut off).
 pub fn extract_pane(
     view: &WindowView<'_>,
     cloud: &PointCloud,
     up: &Vector3<f64>,
     params: &GlassParams,
 ) -> Option<ViewPane> {
-    if touches_border(view.mask) {
+    let (band_px, outward_px) = band::band_reach(view.mask.area(), params);
+    if near_border(view.mask, outward_px) {
         return None;
     }
     let band::WindowBand {
@@ -199,24 +205,33 @@ pub fn extract_pane(
     let radius = skeleton::default_radius(&frame);
     let skeleton = skeleton::mean_shift_skeleton(&frame, radius, &params.skeleton, seed);
     let mut fitted = pane::fit_pane_with_normal(&skeleton, &normal, up)?;
+    // How far in front of the plane a pixel's point may lie and still show the glass:
+    // within the glass returns' own noise where the plane sits on them (the plane's inlier
+    // distance would take in the frame's sides just in front of the glass).
+    let mut on_plane_within = tolerance;
     if params.plane == PanePlane::OnGlass {
-        let on_glass = pane_anchor(view, &inside, cloud, &frame, on_frame, &normal, params);
-        fitted.centroid += normal * normal.dot(&(on_glass - fitted.centroid));
+        let anchor = pane_anchor(view, &inside, cloud, &frame, on_frame, &normal, params);
+        fitted.centroid += normal * normal.dot(&(anchor.point - fitted.centroid));
+        if let Some(spread) = anchor.returns_spread {
+            on_plane_within = (GLASS_NOISE_SPREADS * spread).min(tolerance);
+        }
     }
     if params.outline == PaneOutline::Mask {
-        let reach =
-            (params.band_fraction * (view.mask.area() as f64).sqrt()).max(params.min_band_px);
-        let glass = glass_region(
+        let reach = REACH_BANDS * band_px;
+        let sight = region::PaneSight {
             view,
             cloud,
-            &normal,
-            &fitted.centroid,
-            tolerance,
-            reach as f32,
-        );
-        let (mask, corner) = glass.as_ref().map_or((view.mask, [0, 0]), |(m, c)| (m, *c));
+            normal,
+            on_plane: fitted.centroid,
+            tolerance: on_plane_within,
+        };
+        // Most of what a window's mask shows lies on its glass or behind it: a view whose
+        // plane has most of it in front found some other surface, and is left out rather
+        // than outlined by its mask as drawn.
+        let glass = sight.region(reach as f32)?;
         let plane = (&fitted.centroid, &normal);
-        fitted = outline::pane_from_mask(mask, corner, view.camera, plane, up)?;
+        let edge = |inside, outside| sight.edge_direction(inside, outside);
+        fitted = outline::pane_from_mask(&glass.mask, glass.corner, view.camera, plane, up, edge)?;
     }
     let sight = (fitted.centroid - centre).try_normalize(1e-12)?;
     Some(ViewPane {
@@ -233,73 +248,10 @@ pub fn extract_pane(
     })
 }
 
-/// The glass the window's mask points at, as the image's index shows it: the mask
-/// without the pixels that show a point in front of the pane's plane (towards the camera,
-/// by more than `tolerance`, the plane's own inlier distance), then grown into the
-/// neighbouring pixels that show the glass or what lies behind it, up to `reach` pixels
-/// from the mask. Through a window nothing lies in front of its glass, so the frame bounds
-/// the glass on every side: a mask that bleeds over the frame loses the bleed, one that
-/// stops short of it (eroded, or shifted) is carried up to it. The region comes in a crop
-/// of the image, with the crop's corner; `None` when it keeps less than half of the mask.
-fn glass_region(
-    view: &WindowView<'_>,
-    cloud: &PointCloud,
-    normal: &Vector3<f64>,
-    on_plane: &Vector3<f64>,
-    tolerance: f64,
-    reach: f32,
-) -> Option<(Mask, [u32; 2])> {
-    let mask = view.mask;
-    let (w, h) = (mask.width(), mask.height());
-    // The work stays within the mask's box widened by the reach (a window is a small part
-    // of a 26 MP panorama); `image_pixel` maps the crop's pixels to the image's.
-    let [x0, y0, x1, y1] = mask.bounds()?;
-    let margin = reach.ceil() as u32 + 1;
-    let (cx, cy) = (x0.saturating_sub(margin), y0.saturating_sub(margin));
-    let (cw, ch) = ((x1 + margin + 1).min(w) - cx, (y1 + margin + 1).min(h) - cy);
-    let image_pixel = |x: u32, y: u32| (y + cy) as usize * w as usize + (x + cx) as usize;
-    let in_mask = |x: u32, y: u32| mask.get(i64::from(x + cx), i64::from(y + cy));
-    let shows_glass = |pixel: usize| match view.index.pixel_point.get(pixel) {
-        Some(&point) if point != NO_POINT => {
-            normal.dot(&(cloud.world_position(point as usize) - on_plane)) <= tolerance
-        }
-        _ => true,
-    };
-    let crop = Mask::from_fn(cw, ch, in_mask);
-    let trimmed = Mask::from_fn(cw, ch, |x, y| {
-        in_mask(x, y) && shows_glass(image_pixel(x, y))
-    });
-    let seed = crate::algo::segment::edit::keep_largest_component(&trimmed);
-    if 2 * seed.area() < crop.area() {
-        return None;
-    }
-    let within = crate::algo::segment::edit::dilate(&crop, reach);
-    let (cw, ch) = (cw as usize, ch as usize);
-    let mut glass: Vec<u8> = seed.as_slice().to_vec();
-    let mut frontier: Vec<usize> = (0..cw * ch).filter(|&i| glass[i] != 0).collect();
-    while let Some(i) = frontier.pop() {
-        let (x, y) = (i % cw, i / cw);
-        let neighbours = [
-            (x > 0).then(|| i - 1),
-            (x + 1 < cw).then(|| i + 1),
-            (y > 0).then(|| i - cw),
-            (y + 1 < ch).then(|| i + cw),
-        ];
-        for j in neighbours.into_iter().flatten() {
-            let (jx, jy) = ((j % cw) as u32, (j / cw) as u32);
-            if glass[j] == 0 && within.as_slice()[j] != 0 && shows_glass(image_pixel(jx, jy)) {
-                glass[j] = 1;
-                frontier.push(j);
-            }
-        }
-    }
-    Some((Mask::from_binary(cw as u32, ch as u32, glass)?, [cx, cy]))
-}
-
-/// A point of the pane's plane: on the glass where the scanner returned from it (the
-/// nearest depth cluster of the points `inside` the band, when it lies within
-/// [`PANE_RETURN_REACH`] of the frame's size from the frame's plane), else on the frame's
-/// plane (`on_frame`, the dominant plane's centroid).
+/// Where the pane's plane sits: on the glass where the scanner returned from it (the
+/// nearest depth cluster of the points well inside the band, [`ANCHOR_MARGIN`], when it
+/// lies within [`PANE_RETURN_REACH`] of the frame's size from the frame's plane; with the
+/// returns' spread), else on the frame's plane (`on_frame`, the dominant plane's centroid).
 fn pane_anchor(
     view: &WindowView<'_>,
     inside: &Mask,
@@ -308,12 +260,18 @@ fn pane_anchor(
     on_frame: Vector3<f64>,
     normal: &Vector3<f64>,
     params: &GlassParams,
-) -> Vector3<f64> {
-    let inside = inside.as_slice();
+) -> PaneAnchor {
+    let on_frame_only = PaneAnchor {
+        point: on_frame,
+        returns_spread: None,
+    };
+    let margin = ANCHOR_MARGIN * (inside.area() as f32).sqrt();
+    let inner = erode(inside, margin);
+    let inner = inner.as_slice();
     let centre = view.camera.center_in_world();
     // The points the inner pixels show (a pass over the pixels, not over every point the
     // image holds).
-    let mut shown: Vec<u32> = (inside.iter().enumerate())
+    let mut shown: Vec<u32> = (inner.iter().enumerate())
         .filter(|&(_, &v)| v != 0)
         .filter_map(|(pixel, _)| view.index.pixel_point.get(pixel).copied())
         .filter(|&point| point != NO_POINT)
@@ -325,7 +283,7 @@ fn pane_anchor(
         .collect();
     let depths: Vec<f64> = points.iter().map(|p| (p - centre).norm()).collect();
     if depths.is_empty() {
-        return on_frame;
+        return on_frame_only;
     }
     let mut sorted = depths.clone();
     let mid = sorted.len() / 2;
@@ -337,38 +295,70 @@ fn pane_anchor(
     )
     .into_iter()
     .next() else {
-        return on_frame;
+        return on_frame_only;
     };
-    let offset = nearest
-        .iter()
+    let offsets: Vec<f64> = (nearest.iter())
         .map(|&k| normal.dot(&(points[k] - on_frame)))
-        .sum::<f64>()
-        / nearest.len() as f64;
+        .collect();
+    let offset = offsets.iter().sum::<f64>() / offsets.len() as f64;
     let size = rms_distance(frame, &on_frame);
-    if offset.abs() <= PANE_RETURN_REACH * size {
-        on_frame + normal * offset
-    } else {
-        on_frame
+    if offset.abs() > PANE_RETURN_REACH * size {
+        return on_frame_only;
+    }
+    let about_plane: Vec<f64> = offsets.iter().map(|o| o - offset).collect();
+    PaneAnchor {
+        point: on_frame + normal * offset,
+        returns_spread: Some(robust_spread(&about_plane)),
     }
 }
+
+/// Where a pane's plane sits.
+struct PaneAnchor {
+    /// A point of the plane.
+    point: Vector3<f64>,
+    /// The robust spread of the glass returns about the plane, when it sits on them.
+    returns_spread: Option<f64>,
+}
+
+/// How many robust spreads of the glass returns in front of the plane a pixel's point may
+/// lie and still show the glass.
+const GLASS_NOISE_SPREADS: f64 = 3.0;
+
+/// How far the glass region may grow beyond its mask, in band widths: a mask eroded by
+/// 3 px (against a 2 px band on the scan demo's panoramas) is carried up to its frame,
+/// which bounds the region wherever it is seen.
+const REACH_BANDS: f64 = 2.0;
+
+/// How far inside the band, as a share of the size of what it encloses, the points that
+/// may be the glass's returns lie: a mask that bleeds over the frame by more than the band
+/// (3 px against a 2 px band on the scan demo) brings the frame's front inside the band,
+/// and its nearest depth cluster is then the frame, not the glass behind it.
+const ANCHOR_MARGIN: f32 = 0.2;
 
 /// How far from the frame's plane, as a share of the frame's RMS radius, the nearest
 /// points inside a window may lie and still be its glass (the room behind it is metres
 /// away; a pane sits within its frame's depth).
 const PANE_RETURN_REACH: f64 = 0.25;
 
-fn touches_border(mask: &crate::model::Mask) -> bool {
-    let (w, h) = (i64::from(mask.width()), i64::from(mask.height()));
-    (0..w).any(|x| mask.get(x, 0) || mask.get(x, h - 1))
-        || (0..h).any(|y| mask.get(0, y) || mask.get(w - 1, y))
+/// Whether `mask` comes within `margin` pixels of the image's edge: its band would leave
+/// the image, and the window may be cut off there (a mask a few pixels short of a cut
+/// window does not touch the edge). A panorama's seam counts too.
+fn near_border(mask: &Mask, margin: f64) -> bool {
+    let Some([x0, y0, x1, y1]) = mask.bounds() else {
+        return true;
+    };
+    let margin = margin.ceil() as u32;
+    x0 < margin || y0 < margin || x1 + margin >= mask.width() || y1 + margin >= mask.height()
 }
 
 /// Panes of the same window from several images, merged: panes whose centres are closer
-/// than half the smaller one's smaller side are one window, averaged (normals aligned
-/// first), keeping the first one's id. A view weighs its frame points times the fourth
-/// power of its facing: a view at 60° to the pane (facing ½) weighs a sixteenth of a
-/// frontal one, as the reveal hides the pane's near edge from it and its cut points
-/// move most with the plane's errors.
+/// than half the smaller one's smaller side are one window, keeping the first one's id.
+/// Its centre, area and sides are the views' weighted medians, its normal their weighted
+/// mean (normals aligned first). A view weighs its frame points times the fourth power of
+/// its facing: a view at 60° to the pane (facing ½) weighs a sixteenth of a frontal one,
+/// as the reveal hides the pane's near edge from it and its cut points move most with the
+/// plane's errors; the median keeps such a view, whose band may have caught only the
+/// wall, from pulling the pane (its area up to twice the pane's on the scan demo).
 pub fn merge_panes(panes: Vec<ViewPane>) -> Vec<GlassPane> {
     let mut groups: Vec<Vec<ViewPane>> = Vec::new();
     for view in panes {
@@ -389,29 +379,50 @@ pub fn merge_panes(panes: Vec<ViewPane>) -> Vec<GlassPane> {
 
 fn average(group: Vec<ViewPane>) -> GlassPane {
     let weight = |v: &ViewPane| v.pane.points.max(1) as f64 * v.facing.powi(4).max(1e-6);
-    let total: f64 = group.iter().map(weight).sum();
+    let weights: Vec<f64> = group.iter().map(weight).collect();
+    let total: f64 = weights.iter().sum();
     let reference = Vector3::from(group[0].pane.normal);
-    let mut centre = Vector3::zeros();
     let mut normal = Vector3::zeros();
-    let (mut area, mut width, mut height) = (0.0, 0.0, 0.0);
-    for view in &group {
-        let (w, p) = (weight(view) / total, &view.pane);
-        centre += Vector3::from(p.centroid) * w;
-        let n = Vector3::from(p.normal);
-        normal += if n.dot(&reference) < 0.0 { -n } else { n } * w;
-        area += p.area_m2 * w;
-        width += p.width_m * w;
-        height += p.height_m * w;
+    for (view, w) in group.iter().zip(&weights) {
+        let n = Vector3::from(view.pane.normal);
+        normal += if n.dot(&reference) < 0.0 { -n } else { n } * (w / total);
     }
+    let median = |value: fn(&GlassPane) -> f64| {
+        let values: Vec<f64> = group.iter().map(|v| value(&v.pane)).collect();
+        weighted_median(&values, &weights)
+    };
     GlassPane {
         object_id: group[0].pane.object_id,
-        centroid: centre.into(),
+        centroid: [
+            median(|p| p.centroid[0]),
+            median(|p| p.centroid[1]),
+            median(|p| p.centroid[2]),
+        ],
         normal: normal.try_normalize(1e-12).unwrap_or(reference).into(),
-        area_m2: area,
-        width_m: width,
-        height_m: height,
+        area_m2: median(|p| p.area_m2),
+        width_m: median(|p| p.width_m),
+        height_m: median(|p| p.height_m),
         points: group.iter().map(|v| v.pane.points).sum(),
     }
+}
+
+/// The value with less than half of the total `weights` below it and at most half above
+/// (the mean of the two middle values when the weight splits exactly between them).
+fn weighted_median(values: &[f64], weights: &[f64]) -> f64 {
+    let mut order: Vec<usize> = (0..values.len()).collect();
+    order.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
+    let half = weights.iter().sum::<f64>() / 2.0;
+    let mut below = 0.0;
+    for (k, &i) in order.iter().enumerate() {
+        below += weights[i];
+        if below > half {
+            return values[i];
+        }
+        if below == half && k + 1 < order.len() {
+            return (values[i] + values[order[k + 1]]) / 2.0;
+        }
+    }
+    values[order[order.len() - 1]]
 }
 
 #[cfg(test)]
@@ -473,7 +484,7 @@ mod tests {
     fn the_pane_sits_on_its_glass_returns_else_on_the_frame() {
         let normal = Vector3::z();
         let on_frame = Vector3::new(0.0, 0.0, 4.0);
-        for (depth, want) in [(4.05, 4.05), (10.0, 4.0)] {
+        for (depth, want, on_glass) in [(4.05, 4.05, true), (10.0, 4.0, false)] {
             let (camera, mask, index, cloud, frame) = window(depth);
             let view = WindowView {
                 instance: 1,
@@ -484,7 +495,105 @@ mod tests {
             let params = GlassParams::default();
             let inside = band::frame_points(&view, &cloud, &params).inside;
             let anchor = pane_anchor(&view, &inside, &cloud, &frame, on_frame, &normal, &params);
-            assert!((anchor.z - want).abs() < 1e-6, "{depth}: {anchor:?}");
+            assert!(
+                (anchor.point.z - want).abs() < 1e-6,
+                "{depth}: {:?}",
+                anchor.point
+            );
+            assert_eq!(anchor.returns_spread.is_some(), on_glass);
         }
+    }
+
+    /// A mask that bleeds over its frame by more than the band brings the frame's front
+    /// inside the band: a ring 10–16 px inside the mask's edge (the band reaches 10 px)
+    /// showing points 4 cm in front of the frame's plane, 9 cm in front of the glass
+    /// returns. The plane stays on the glass; from everything inside the band, the two
+    /// fall into one depth cluster and the plane sits between them.
+    #[test]
+    fn a_frame_seen_inside_the_band_does_not_pull_the_pane_onto_it() {
+        let (camera, mask, mut index, cloud, frame) = window(4.05);
+        let mut world: Vec<[f64; 3]> = (0..cloud.len())
+            .map(|i| cloud.world_position(i).into())
+            .collect();
+        let ring = |v: u32| (110..116).contains(&v) || (284..290).contains(&v);
+        for y in 110..290u32 {
+            for x in 110..290u32 {
+                if !(ring(x) || ring(y)) {
+                    continue;
+                }
+                let direction = camera.unproject([x as f64 + 0.5, y as f64 + 0.5]).unwrap();
+                let p = direction * (3.96 / direction.z);
+                let pixel = y * 400 + x;
+                index.pixel_point[pixel as usize] = world.len() as u32;
+                index.point_pixel.push((world.len() as u32, pixel));
+                world.push([p.x, p.y, p.z]);
+            }
+        }
+        index.cloud_len = world.len() as u64;
+        let cloud = PointCloud::from_world_positions(&world);
+        let view = WindowView {
+            instance: 1,
+            mask: &mask,
+            camera: &camera,
+            index: &index,
+        };
+        let params = GlassParams::default();
+        let inside = band::frame_points(&view, &cloud, &params).inside;
+        assert!(inside.get(112, 200), "the ring lies inside the band");
+        let (normal, on_frame) = (Vector3::z(), Vector3::new(0.0, 0.0, 4.0));
+        let anchor = pane_anchor(&view, &inside, &cloud, &frame, on_frame, &normal, &params);
+        assert!((anchor.point.z - 4.05).abs() < 1e-6, "{:?}", anchor.point);
+    }
+
+    /// Half the weight decides; the other half's values, however wild, do not move it.
+    #[test]
+    fn the_weighted_median_follows_the_heavier_half() {
+        assert_eq!(weighted_median(&[5.0, 1.0, 100.0], &[3.0, 1.0, 1.0]), 5.0);
+        assert_eq!(weighted_median(&[1.0, 2.0], &[1.0, 1.0]), 1.5);
+        assert_eq!(weighted_median(&[2.0, 9.0, 1.0], &[1.0, 2.0, 1.0]), 5.5);
+    }
+
+    /// Two frontal views agree on a pane; a grazing view that placed it on the wall (twice
+    /// the area, 15 cm out) weighs a sixteenth of each and is outvoted; a weighted mean
+    /// moves the area by 3 % and the plane by 4.5 mm.
+    #[test]
+    fn a_grazing_view_does_not_move_a_pane_its_frontal_views_agree_on() {
+        let view = |area: f64, y: f64, facing: f64| ViewPane {
+            pane: GlassPane {
+                object_id: 1,
+                centroid: [1.0, y, 1.5],
+                normal: [0.0, 1.0, 0.0],
+                area_m2: area,
+                width_m: area.sqrt(),
+                height_m: area.sqrt(),
+                points: 100,
+            },
+            facing,
+        };
+        let panes = merge_panes(vec![
+            view(1.50, -0.15, 1.0),
+            view(1.52, -0.15, 1.0),
+            view(3.00, 0.0, 0.5),
+        ]);
+        assert_eq!(panes.len(), 1);
+        let pane = &panes[0];
+        assert!((1.50..=1.52).contains(&pane.area_m2), "{pane:?}");
+        assert_eq!(pane.centroid[1], -0.15);
+    }
+
+    /// A window whose mask stops a few pixels short of the image's edge may be cut off
+    /// there: within the band's outer reach it is left out.
+    #[test]
+    fn a_mask_within_its_band_of_the_image_edge_counts_as_cut_off() {
+        let square = |x0: u32| {
+            Mask::from_fn(100, 100, |x, y| {
+                (x0..x0 + 40).contains(&x) && (30..70).contains(&y)
+            })
+        };
+        assert!(near_border(&square(0), 4.0));
+        assert!(near_border(&square(3), 4.0));
+        assert!(!near_border(&square(4), 4.0));
+        assert!(near_border(&square(57), 4.0));
+        assert!(!near_border(&square(56), 4.0));
     }
 }

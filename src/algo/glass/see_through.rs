@@ -13,7 +13,7 @@
 use nalgebra::Vector3;
 
 use super::dbscan::dbscan_1d;
-use crate::algo::damage::geometry::{Plane, fit_plane, rms_distance};
+use crate::algo::damage::geometry::{Plane, fit_plane, rms_distance, robust_spread};
 use crate::algo::projection::Observation;
 
 /// The robust spread (1.4826 × the median absolute offset) of a planar object's own points
@@ -96,7 +96,7 @@ fn own_plane(
         let mean = inliers.iter().sum::<Vector3<f64>>() / inliers.len().max(1) as f64;
         let plane = fit_plane(&inliers, &(centre - mean))?;
         let offsets: Vec<f64> = own.iter().map(|p| plane.signed_distance(p)).collect();
-        let spread = 1.4826 * median(&offsets.iter().map(|d| d.abs()).collect::<Vec<_>>());
+        let spread = robust_spread(&offsets);
         let extent = rms_distance(&inliers, &mean);
         let floor = MIN_BEHIND_FRACTION * median_range;
         let behind = (BEHIND_SPREADS * spread).max(floor);

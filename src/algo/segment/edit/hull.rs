@@ -69,11 +69,12 @@ pub fn convex_hull_mask(mask: &Mask) -> Mask {
     out
 }
 
-/// The pixels within `buffer_px` of a filled convex `hull`'s boundary, inside or outside
-/// it (seed 001's buffer band), and the hull's pixels farther inside than that.
-pub fn band_and_inside(hull: &Mask, buffer_px: f32) -> (Mask, Mask) {
-    let outer = dilate(hull, buffer_px);
-    let inner = erode_with_border(hull, buffer_px, true);
+/// The pixels within `inward_px` of a filled convex `hull`'s boundary inside it or within
+/// `outward_px` outside it (seed 001's buffer band), and the hull's pixels farther inside
+/// than the band.
+pub fn band_and_inside(hull: &Mask, inward_px: f32, outward_px: f32) -> (Mask, Mask) {
+    let outer = dilate(hull, outward_px);
+    let inner = erode_with_border(hull, inward_px, true);
     let bytes = outer
         .as_slice()
         .iter()
@@ -113,7 +114,7 @@ mod tests {
         let square = Mask::from_fn(30, 30, |x, y| {
             (10..20).contains(&x) && (10..20).contains(&y)
         });
-        let (band, inside) = band_and_inside(&convex_hull_mask(&square), 2.0);
+        let (band, inside) = band_and_inside(&convex_hull_mask(&square), 2.0, 2.0);
         // Inside: the outer 2-pixel ring of the 10×10 square (100 − 36 = 64 pixels).
         // Outside: pixel centres within 2 of the square: 4 sides × 10 × 2 plus the lattice
         // points of a quarter disk of radius 2 at each corner (dx, dy ≥ 1, dx² + dy² ≤ 4: (1,1)).
