@@ -141,7 +141,9 @@ pub fn run(args: &GlassArgs) -> anyhow::Result<()> {
         ..GlassParams::default()
     };
     let mut panes = Vec::new();
+    // Votes from images that show an object whole, and from those whose edge cuts it.
     let mut objects: BTreeMap<u32, ObjectVotes> = BTreeMap::new();
+    let mut cut_objects: BTreeMap<u32, ObjectVotes> = BTreeMap::new();
     let mut indexed = 0;
     let mut windows_seen = std::collections::BTreeSet::new();
     for masks in &folder.masks {
@@ -175,7 +177,8 @@ pub fn run(args: &GlassArgs) -> anyhow::Result<()> {
                 index: &index,
                 camera: &image.camera,
             };
-            collect_objects(&scene, &view, glass, cloud, &params, &mut objects);
+            let votes = (&mut objects, &mut cut_objects);
+            collect_objects(&scene, &view, glass, cloud, &params, votes);
         }
     }
     if indexed == 0 {
@@ -195,6 +198,9 @@ pub fn run(args: &GlassArgs) -> anyhow::Result<()> {
             "warning: window {id}: no pane (too few frame points in its band, or its mask \
              touches the image's border in every image)"
         );
+    }
+    for (instance, votes) in cut_objects {
+        objects.entry(instance).or_insert(votes);
     }
     let objects = object_points(objects, cloud);
     write_glass_csv(&args.out, &panes)?;
@@ -272,16 +278,22 @@ struct ObjectView<'a> {
 /// positions.
 type InstanceView = (u16, Vec<u32>, Vec<Vector3<f64>>);
 
-/// Adds the points of every non-glass object instance of one image, each instance's
-/// see-through points found by where they lie behind its surface seen from this image's
-/// centre ([`keep_own_plane`]).
+/// Adds the points of every non-glass object instance of one image to `out`, each
+/// instance's see-through points found by where they lie behind its surface seen from this
+/// image's centre ([`keep_own_plane`]). An instance the image's edge cuts goes to
+/// `partial` instead, to count only where no image shows it whole: its points are then a
+/// part of the object and the wall beside it, in shares its plane cannot be told from
+/// (half of a board's points were its wall's in such a view of the scan demo).
 fn collect_objects(
     scene: &Scene,
     view: &ObjectView<'_>,
     glass: u16,
     cloud: &PointCloud,
     params: &GlassParams,
-    out: &mut BTreeMap<u32, ObjectVotes>,
+    (out, partial): (
+        &mut BTreeMap<u32, ObjectVotes>,
+        &mut BTreeMap<u32, ObjectVotes>,
+    ),
 ) {
     let centre = view.camera.center_in_world();
     let mut here: BTreeMap<u16, InstanceView> = BTreeMap::new();
@@ -298,6 +310,7 @@ fn collect_objects(
         entry.1.push(point);
         entry.2.push(cloud.world_position(point as usize));
     }
+    let cut_off = instances_on_edge(view.instances);
     for (instance, (class, points, positions)) in here {
         let kept = keep_own_plane(
             &positions,
@@ -305,7 +318,12 @@ fn collect_objects(
             params.depth_eps_fraction,
             params.min_points,
         );
-        let votes = &mut out
+        let into = if cut_off.contains(&instance) {
+            &mut *partial
+        } else {
+            &mut *out
+        };
+        let votes = &mut into
             .entry(u32::from(instance))
             .or_insert_with(|| (class, BTreeMap::new()))
             .1;
@@ -316,6 +334,15 @@ fn collect_objects(
             votes.insert(points[k], true);
         }
     }
+}
+
+/// The instances of an image's instance mask that reach its edge.
+fn instances_on_edge(instances: &LabelImage) -> std::collections::BTreeSet<u16> {
+    let (w, h) = (instances.width as usize, instances.height as usize);
+    let at = |x: usize, y: usize| instances.values[y * w + x];
+    let rows = (0..w).flat_map(|x| [at(x, 0), at(x, h - 1)]);
+    let columns = (0..h).flat_map(|y| [at(0, y), at(w - 1, y)]);
+    rows.chain(columns).filter(|&id| id != 0).collect()
 }
 
 /// Each object's centroid with and without the points no image kept.

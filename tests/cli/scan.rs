@@ -397,10 +397,13 @@ fn glass_panes_from_exact_dilated_and_eroded_masks_stay_within_their_margins() {
 }
 
 #[test]
-fn a_glass_door_is_located_by_its_own_points_not_the_corridor_behind_it() {
+fn objects_are_located_by_their_own_points_not_what_lies_behind_them() {
     // Seed 001: 0.019 m with the see-through points removed, 0.46 m without. Measured here
-    // (seeds 17, 29): 0.002 / 0.003 m with, 0.48 / 0.45 m without; the depth clusters
-    // alone, which keep what the panel shows just behind an oblique leaf, 0.020 / 0.012 m.
+    // (seeds 17, 29): the glass door 0.002 / 0.003 m with, 0.48 / 0.45 m without; the depth
+    // clusters alone, which keep what the panel shows just behind an oblique leaf, 0.020 /
+    // 0.012 m. The solid door, boards and signs of seed 29 come within 0.003 m once the
+    // wall they stand on, which the pixels along their outlines show, is left out; with it
+    // up to 0.008 m (a sign) and 0.007 m (a board).
     let dir = Scratch::new("scan-door");
     let (demo, panoramas) = scan_and_panoramas(&dir, 29);
     let (table, report) = (dir.path("glass.csv"), dir.path("glass.json"));
@@ -444,11 +447,12 @@ fn a_glass_door_is_located_by_its_own_points_not_the_corridor_behind_it() {
                 "the corridor pulls it without removal: {object}"
             );
         } else {
-            assert_eq!(
-                object["see_through"], 0,
-                "nothing is seen through a solid object: {object}"
+            let (points, behind) = (object["points"].as_u64(), object["see_through"].as_u64());
+            assert!(
+                behind.unwrap() * 10 <= points.unwrap(),
+                "only the outline's wall goes: {object}"
             );
-            assert!(error("centroid") <= 0.03, "{object}");
+            assert!(error("centroid") <= 0.006, "{object}");
         }
     }
     assert_eq!(doors, 1);

@@ -8,7 +8,9 @@
 //! them. Where the positions are known ([`keep_own_plane`]), a view sees through the
 //! object and its nearest cluster is planar, depth is measured along the plane's normal
 //! instead: a point behind the plane by more than its own points' spread is not the
-//! object's.
+//! object's. A view that sees nothing through a planar object still sees, under the pixels
+//! along its mask's outline, the surface the object stands on; what lies nearer to that
+//! surface than to the object's face is not the object's.
 
 use nalgebra::Vector3;
 
@@ -51,34 +53,50 @@ fn farthest(depths: &[f64], members: &[usize]) -> f64 {
 /// Indices of the points of one object in one view to keep, seen from `centre` (the
 /// image's optic centre; `eps_fraction` of the median range separates depth clusters, as
 /// for glass frames). The object's own surface is its nearest depth cluster; nothing
-/// beyond it is kept. When something does lie beyond (the view sees through the object)
-/// and that cluster is planar, a point is kept unless it lies behind the plane (as seen
-/// from `centre`) by more than [`BEHIND_SPREADS`] spreads of the cluster's own offsets.
+/// beyond it is kept. When that cluster is planar, depth is measured along its plane's
+/// normal (as seen from `centre`):
+/// - when something lies beyond the cluster (the view sees through the object), a point
+///   is kept unless it lies behind the plane by more than [`BEHIND_SPREADS`] spreads of
+///   the cluster's own offsets;
+/// - when nothing does, the points behind the plane by more than that are the surface the
+///   object stands on, under the pixels along the mask's outline (a sign 1.2 cm proud of
+///   its wall): a point is kept unless it lies behind the plane by more than half their
+///   median offset, so the object's own edges keep their front half.
 pub fn keep_own_plane(
     points: &[Vector3<f64>],
     centre: Vector3<f64>,
     eps_fraction: f64,
     min_points: usize,
 ) -> Vec<usize> {
+    let all = || (0..points.len()).collect();
     if points.is_empty() {
         return Vec::new();
     }
     let depths: Vec<f64> = points.iter().map(|p| (p - centre).norm()).collect();
     let Some(own) = own_cluster(&depths, eps_fraction, min_points) else {
-        return (0..points.len()).collect();
+        return all();
     };
     let limit = farthest(&depths, &own);
-    if depths.iter().all(|&d| d <= limit) {
-        // Nothing lies beyond the object's own surface: this view sees nothing through it.
-        return (0..points.len()).collect();
-    }
+    let sees_through = depths.iter().any(|&d| d > limit);
     let own_points: Vec<Vector3<f64>> = own.iter().map(|&k| points[k]).collect();
-    match own_plane(&own_points, centre, median(&depths)) {
-        Some((plane, behind)) => (0..points.len())
-            .filter(|&k| plane.signed_distance(&points[k]) >= -behind)
-            .collect(),
-        None => (0..points.len()).filter(|&k| depths[k] <= limit).collect(),
-    }
+    let Some((plane, behind)) = own_plane(&own_points, centre, median(&depths)) else {
+        return if sees_through {
+            (0..points.len()).filter(|&k| depths[k] <= limit).collect()
+        } else {
+            all()
+        };
+    };
+    let offsets: Vec<f64> = points.iter().map(|p| plane.signed_distance(p)).collect();
+    let cut = if sees_through {
+        behind
+    } else {
+        let backing: Vec<f64> = offsets.iter().copied().filter(|&d| d < -behind).collect();
+        if backing.is_empty() {
+            return all();
+        }
+        (-median(&backing) / 2.0).max(behind)
+    };
+    (0..points.len()).filter(|&k| offsets[k] >= -cut).collect()
 }
 
 /// A planar cluster's plane, facing `centre`, and how far behind it a point of the
@@ -216,12 +234,20 @@ mod tests {
         let kept = keep_own_plane(&seen, camera, 0.02, 5);
         assert_eq!(kept, (0..leaf.len()).collect::<Vec<_>>());
 
-        // Nothing seen through: a solid leaf keeps everything, even a wall rim 1 cm behind.
+        // Nothing seen through: a solid leaf keeps itself whole and the front half of its
+        // edge, from its face back to the wall 1 cm behind it, but not that wall, which the
+        // pixels along its outline show.
+        let edge: Vec<Vector3<f64>> = (0..20)
+            .map(|k| Vector3::new(1.0, 5.0005 + 0.0005 * f64::from(k), 0.1 * f64::from(k)))
+            .collect();
         let rim: Vec<Vector3<f64>> = (0..40)
             .map(|k| Vector3::new(1.005, 5.01, 0.05 * f64::from(k)))
             .collect();
-        let solid = [leaf.clone(), rim].concat();
-        assert_eq!(keep_own_plane(&solid, camera, 0.02, 5).len(), solid.len());
+        let solid = [leaf.clone(), edge, rim].concat();
+        let kept = keep_own_plane(&solid, camera, 0.02, 5);
+        let front_edge = leaf.len()..leaf.len() + 10;
+        assert_eq!(kept, (0..front_edge.end).collect::<Vec<_>>());
+        assert_eq!(keep_own_plane(&leaf, camera, 0.02, 5).len(), leaf.len());
     }
 
     #[test]
