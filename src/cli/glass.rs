@@ -98,8 +98,9 @@ pub struct ObjectPoints {
     pub class: u16,
     /// Points its masks collected (over all images).
     pub points: usize,
-    /// Points removed as seen through glass.
-    pub see_through: usize,
+    /// Points removed as lying behind its surface: seen through its glass, or the wall
+    /// the pixels along its outline show.
+    pub removed: usize,
     /// Centroid of all collected points.
     pub centroid_all: [f64; 3],
     /// Centroid of the kept points.
@@ -195,8 +196,9 @@ pub fn run(args: &GlassArgs) -> anyhow::Result<()> {
         .filter(|id| !panes.iter().any(|p| p.object_id == **id))
     {
         eprintln!(
-            "warning: window {id}: no pane (too few frame points in its band, or its mask \
-             touches the image's border in every image)"
+            "warning: window {id}: no pane (too few frame points in its band, its mask within \
+             its band of the image's border, or its region mostly in front of its plane, in \
+             every image)"
         );
     }
     for (instance, votes) in cut_objects {
@@ -212,10 +214,11 @@ pub fn run(args: &GlassArgs) -> anyhow::Result<()> {
         write_atomically(path, |w| std::io::Write::write_all(w, json.as_bytes()))?;
     }
     print!("{}", glass_csv(&panes));
-    for o in objects.iter().filter(|o| o.see_through > 0) {
+    for o in objects.iter().filter(|o| o.removed > 0) {
         println!(
-            "object {} (class {}): {} of {} points were seen through its glass and removed",
-            o.instance, o.class, o.see_through, o.points
+            "object {} (class {}): {} of {} points lay behind its surface (seen through its \
+             glass, or the wall along its outline) and were removed",
+            o.instance, o.class, o.removed, o.points
         );
     }
     Ok(())
@@ -339,6 +342,9 @@ fn collect_objects(
 /// The instances of an image's instance mask that reach its edge.
 fn instances_on_edge(instances: &LabelImage) -> std::collections::BTreeSet<u16> {
     let (w, h) = (instances.width as usize, instances.height as usize);
+    if w == 0 || h == 0 {
+        return Default::default();
+    }
     let at = |x: usize, y: usize| instances.values[y * w + x];
     let rows = (0..w).flat_map(|x| [at(x, 0), at(x, h - 1)]);
     let columns = (0..h).flat_map(|y| [at(0, y), at(w - 1, y)]);
@@ -363,7 +369,7 @@ fn object_points(objects: BTreeMap<u32, ObjectVotes>, cloud: &PointCloud) -> Vec
                 instance,
                 class,
                 points: votes.len(),
-                see_through: votes.values().filter(|k| !**k).count(),
+                removed: votes.values().filter(|k| !**k).count(),
                 centroid_all: centroid(&|_| true),
                 centroid: centroid(&|kept| kept),
             }

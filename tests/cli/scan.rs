@@ -447,7 +447,7 @@ fn objects_are_located_by_their_own_points_not_what_lies_behind_them() {
                 "the corridor pulls it without removal: {object}"
             );
         } else {
-            let (points, behind) = (object["points"].as_u64(), object["see_through"].as_u64());
+            let (points, behind) = (object["points"].as_u64(), object["removed"].as_u64());
             assert!(
                 behind.unwrap() * 10 <= points.unwrap(),
                 "only the outline's wall goes: {object}"

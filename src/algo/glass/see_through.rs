@@ -150,9 +150,9 @@ fn own_cluster(depths: &[f64], eps_fraction: f64, min_points: usize) -> Option<V
 }
 
 /// The points an image's instance mask puts in an instance although they lie behind its
-/// own surface (seen through its glass), from the mask's observations (`class` holds the
-/// instance id), each at `position(observation)`, seen from `centre` ([`keep_own_plane`]).
-/// Sorted.
+/// own surface (seen through its glass, or the wall the pixels along its outline show),
+/// from the mask's observations (`class` holds the instance id), each at
+/// `position(observation)`, seen from `centre` ([`keep_own_plane`]). Sorted.
 pub fn see_through_points(
     observations: &[Observation],
     position: impl Fn(&Observation) -> Vector3<f64>,
