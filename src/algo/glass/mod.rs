@@ -430,6 +430,7 @@ mod tests {
     use super::*;
     use crate::model::Pose;
     use crate::testing::cameras::pinhole;
+    use crate::testing::pixel_index::ShownPoints;
 
     /// A 200 × 200 px window 4 m in front of a camera whose frame face is the plane z = 4;
     /// behind it, points at `inside_depth` fill every fourth pixel of the mask.
@@ -441,26 +442,14 @@ mod tests {
                 mask.set(x, y, true);
             }
         }
-        let mut world = Vec::new();
-        let mut point_pixel = Vec::new();
-        let mut pixel_point = vec![NO_POINT; 400 * 400];
+        let mut shown = ShownPoints::new(400, 400);
         for y in (100..300).step_by(2) {
             for x in (100..300).step_by(2) {
-                let direction = camera.unproject([x as f64 + 0.5, y as f64 + 0.5]).unwrap();
-                let p = direction * (inside_depth / direction.z);
-                let pixel = y as u32 * 400 + x as u32;
-                point_pixel.push((world.len() as u32, pixel));
-                pixel_point[pixel as usize] = world.len() as u32;
-                world.push([p.x, p.y, p.z]);
+                let centre = [f64::from(x) + 0.5, f64::from(y) + 0.5];
+                shown.show(&camera, [x, y], centre, inside_depth);
             }
         }
-        let index = PixelIndex {
-            width: 400,
-            height: 400,
-            cloud_len: world.len() as u64,
-            pixel_point,
-            point_pixel,
-        };
+        let (index, cloud) = shown.finish();
         // The frame: a ring on z = 4 around the window's 2 × 2 m.
         let frame: Vec<Vector3<f64>> = (0..200)
             .map(|k| {
@@ -468,13 +457,29 @@ mod tests {
                 Vector3::new(1.1 * t.cos(), 1.1 * t.sin(), 4.0)
             })
             .collect();
-        (
-            camera,
+        (camera, mask, index, cloud, frame)
+    }
+
+    /// Where the view of the window through `mask` puts its pane's plane (its frame on
+    /// z = 4, the normal along z), with the hull inside its band.
+    fn anchor_of(
+        camera: &Camera,
+        mask: &Mask,
+        index: &PixelIndex,
+        cloud: &PointCloud,
+        frame: &[Vector3<f64>],
+    ) -> (PaneAnchor, Mask) {
+        let view = WindowView {
+            instance: 1,
             mask,
+            camera,
             index,
-            PointCloud::from_world_positions(&world),
-            frame,
-        )
+        };
+        let params = GlassParams::default();
+        let inside = band::frame_points(&view, cloud, &params).inside;
+        let (normal, on_frame) = (Vector3::z(), Vector3::new(0.0, 0.0, 4.0));
+        let anchor = pane_anchor(&view, &inside, cloud, frame, on_frame, &normal, &params);
+        (anchor, inside)
     }
 
     /// The pane's plane goes onto the glass the scanner returned from, 5 cm behind the
@@ -482,19 +487,9 @@ mod tests {
     /// frame.
     #[test]
     fn the_pane_sits_on_its_glass_returns_else_on_the_frame() {
-        let normal = Vector3::z();
-        let on_frame = Vector3::new(0.0, 0.0, 4.0);
         for (depth, want, on_glass) in [(4.05, 4.05, true), (10.0, 4.0, false)] {
             let (camera, mask, index, cloud, frame) = window(depth);
-            let view = WindowView {
-                instance: 1,
-                mask: &mask,
-                camera: &camera,
-                index: &index,
-            };
-            let params = GlassParams::default();
-            let inside = band::frame_points(&view, &cloud, &params).inside;
-            let anchor = pane_anchor(&view, &inside, &cloud, &frame, on_frame, &normal, &params);
+            let (anchor, _) = anchor_of(&camera, &mask, &index, &cloud, &frame);
             assert!(
                 (anchor.point.z - want).abs() < 1e-6,
                 "{depth}: {:?}",
@@ -511,37 +506,18 @@ mod tests {
     /// fall into one depth cluster and the plane sits between them.
     #[test]
     fn a_frame_seen_inside_the_band_does_not_pull_the_pane_onto_it() {
-        let (camera, mask, mut index, cloud, frame) = window(4.05);
-        let mut world: Vec<[f64; 3]> = (0..cloud.len())
-            .map(|i| cloud.world_position(i).into())
-            .collect();
+        let (camera, mask, index, cloud, frame) = window(4.05);
+        let mut shown = ShownPoints::extend(index, &cloud);
         let ring = |v: u32| (110..116).contains(&v) || (284..290).contains(&v);
         for y in 110..290u32 {
-            for x in 110..290u32 {
-                if !(ring(x) || ring(y)) {
-                    continue;
-                }
-                let direction = camera.unproject([x as f64 + 0.5, y as f64 + 0.5]).unwrap();
-                let p = direction * (3.96 / direction.z);
-                let pixel = y * 400 + x;
-                index.pixel_point[pixel as usize] = world.len() as u32;
-                index.point_pixel.push((world.len() as u32, pixel));
-                world.push([p.x, p.y, p.z]);
+            for x in (110..290u32).filter(|&x| ring(x) || ring(y)) {
+                let centre = [f64::from(x) + 0.5, f64::from(y) + 0.5];
+                shown.show(&camera, [x, y], centre, 3.96);
             }
         }
-        index.cloud_len = world.len() as u64;
-        let cloud = PointCloud::from_world_positions(&world);
-        let view = WindowView {
-            instance: 1,
-            mask: &mask,
-            camera: &camera,
-            index: &index,
-        };
-        let params = GlassParams::default();
-        let inside = band::frame_points(&view, &cloud, &params).inside;
+        let (index, cloud) = shown.finish();
+        let (anchor, inside) = anchor_of(&camera, &mask, &index, &cloud, &frame);
         assert!(inside.get(112, 200), "the ring lies inside the band");
-        let (normal, on_frame) = (Vector3::z(), Vector3::new(0.0, 0.0, 4.0));
-        let anchor = pane_anchor(&view, &inside, &cloud, &frame, on_frame, &normal, &params);
         assert!((anchor.point.z - 4.05).abs() < 1e-6, "{:?}", anchor.point);
     }
 

@@ -146,35 +146,51 @@ mod tests {
     use crate::algo::glass::outline::pane_from_mask;
     use crate::model::{Camera, PixelIndex, Pose};
     use crate::testing::cameras::pinhole;
+    use crate::testing::pixel_index::ShownPoints;
 
     /// A camera 4 m in front of a window's glass (the plane z = 4, 0.02 m per pixel) that
     /// shows, in pixels [60, 140)², a street 2 m behind it, and around it, out to
     /// [40, 160)², its frame 10 cm in front of it.
     fn window() -> (Camera, PixelIndex, PointCloud) {
         let camera = pinhole((200, 200), 200.0, [100.0, 100.0], Pose::identity());
-        let mut world = Vec::new();
-        let mut point_pixel = Vec::new();
-        let mut pixel_point = vec![NO_POINT; 200 * 200];
+        let mut shown = ShownPoints::new(200, 200);
         for y in 40..160u32 {
             for x in 40..160u32 {
                 let glass = (60..140).contains(&x) && (60..140).contains(&y);
-                let depth = if glass { 6.0 } else { 3.9 };
-                let direction = camera.unproject([x as f64 + 0.5, y as f64 + 0.5]).unwrap();
-                let p = direction * (depth / direction.z);
-                let pixel = y * 200 + x;
-                point_pixel.push((world.len() as u32, pixel));
-                pixel_point[pixel as usize] = world.len() as u32;
-                world.push([p.x, p.y, p.z]);
+                let centre = [f64::from(x) + 0.5, f64::from(y) + 0.5];
+                shown.show(&camera, [x, y], centre, if glass { 6.0 } else { 3.9 });
             }
         }
-        let index = PixelIndex {
-            width: 200,
-            height: 200,
-            cloud_len: world.len() as u64,
-            pixel_point,
-            point_pixel,
-        };
-        (camera, index, PointCloud::from_world_positions(&world))
+        let (index, cloud) = shown.finish();
+        (camera, index, cloud)
+    }
+
+    /// The square [lo, hi)² of the window's image.
+    fn square(lo: u32, hi: u32) -> Mask {
+        Mask::from_fn(200, 200, |x, y| {
+            (lo..hi).contains(&x) && (lo..hi).contains(&y)
+        })
+    }
+
+    /// `mask` of the window, with its glass on the plane z = 4 facing the camera.
+    fn sight<'a>(view: &'a WindowView<'a>, cloud: &'a PointCloud) -> PaneSight<'a> {
+        PaneSight {
+            view,
+            cloud,
+            normal: Vector3::new(0.0, 0.0, -1.0),
+            on_plane: Vector3::new(0.0, 0.0, 4.0),
+            tolerance: 0.01,
+        }
+    }
+
+    /// A view of the window through `mask`.
+    fn view<'a>(mask: &'a Mask, camera: &'a Camera, index: &'a PixelIndex) -> WindowView<'a> {
+        WindowView {
+            instance: 1,
+            mask,
+            camera,
+            index,
+        }
     }
 
     /// A mask that bleeds 3 px over the frame, or stops 3 px short of it, becomes the glass
@@ -184,12 +200,6 @@ mod tests {
     #[test]
     fn a_mask_a_few_pixels_off_becomes_the_glass_up_to_its_frame() {
         let (camera, index, cloud) = window();
-        let square = |lo: u32, hi: u32| {
-            Mask::from_fn(200, 200, |x, y| {
-                (lo..hi).contains(&x) && (lo..hi).contains(&y)
-            })
-        };
-        let (normal, on_plane) = (Vector3::new(0.0, 0.0, -1.0), Vector3::new(0.0, 0.0, 4.0));
         let up = Vector3::new(0.0, -1.0, 0.0);
         let exact = square(60, 140);
         for (mask, tag) in [
@@ -197,19 +207,8 @@ mod tests {
             (&square(57, 143), "dilated"),
             (&square(63, 137), "eroded"),
         ] {
-            let view = WindowView {
-                instance: 1,
-                mask,
-                camera: &camera,
-                index: &index,
-            };
-            let sight = PaneSight {
-                view: &view,
-                cloud: &cloud,
-                normal,
-                on_plane,
-                tolerance: 0.01,
-            };
+            let view = view(mask, &camera, &index);
+            let sight = sight(&view, &cloud);
             let region = sight.region(5.0).unwrap();
             let [cx, cy] = region.corner.map(i64::from);
             let agree = (0..200i64)
@@ -217,7 +216,7 @@ mod tests {
                 .all(|(x, y)| region.mask.get(x - cx, y - cy) == exact.get(x, y));
             assert!(agree, "{tag}: the region is the glass");
             let edge = |inside, outside| sight.edge_direction(inside, outside);
-            let plane = (&on_plane, &normal);
+            let plane = (&sight.on_plane, &sight.normal);
             let pane =
                 pane_from_mask(&region.mask, region.corner, &camera, plane, &up, edge).unwrap();
             assert!((pane.area - 2.56).abs() < 2e-3, "{tag}: {}", pane.area);
@@ -226,20 +225,9 @@ mod tests {
                 assert!((raw.area - 1.72 * 1.72).abs() < 1e-9, "{}", raw.area);
             }
         }
-        let view = WindowView {
-            instance: 1,
-            mask: &square(40, 160),
-            camera: &camera,
-            index: &index,
-        };
-        let sight = PaneSight {
-            view: &view,
-            cloud: &cloud,
-            normal,
-            on_plane,
-            tolerance: 0.01,
-        };
-        assert!(sight.region(5.0).is_none());
+        let over_the_frame = square(40, 160);
+        let view = view(&over_the_frame, &camera, &index);
+        assert!(sight(&view, &cloud).region(5.0).is_none());
     }
 
     /// Where the mask bounds the region its own side counts; where the points do (the
@@ -249,43 +237,20 @@ mod tests {
     /// right of the pixels' shared side.
     #[test]
     fn an_edge_the_points_decide_lies_midway_between_their_lines_of_sight() {
-        let (camera, mut index, cloud) = window();
-        let mut world: Vec<[f64; 3]> = (0..cloud.len())
-            .map(|i| cloud.world_position(i).into())
-            .collect();
+        let (camera, index, cloud) = window();
+        let mut shown = ShownPoints::extend(index, &cloud);
         for (x, depth) in [(139u32, 6.0), (140, 3.9)] {
-            let direction = camera.unproject([x as f64 + 0.9, 100.5]).unwrap();
-            let p = direction * (depth / direction.z);
-            index.pixel_point[(100 * 200 + x) as usize] = world.len() as u32;
-            world.push([p.x, p.y, p.z]);
+            shown.show(&camera, [x, 100], [f64::from(x) + 0.9, 100.5], depth);
         }
-        let cloud = PointCloud::from_world_positions(&world);
-        let square = |lo: u32, hi: u32| {
-            Mask::from_fn(200, 200, |x, y| {
-                (lo..hi).contains(&x) && (lo..hi).contains(&y)
-            })
+        let (index, cloud) = shown.finish();
+        let edge = |mask: &Mask| {
+            let view = view(mask, &camera, &index);
+            sight(&view, &cloud).edge_direction([139, 100], [140, 100])
         };
-        let (exact, dilated, eroded) = (square(60, 140), square(57, 143), square(63, 137));
-        let sight = |mask| {
-            let view = WindowView {
-                instance: 1,
-                mask,
-                camera: &camera,
-                index: &index,
-            };
-            let sight = PaneSight {
-                view: &view,
-                cloud: &cloud,
-                normal: Vector3::new(0.0, 0.0, -1.0),
-                on_plane: Vector3::new(0.0, 0.0, 4.0),
-                tolerance: 0.01,
-            };
-            sight.edge_direction([139, 100], [140, 100])
-        };
-        assert!(sight(&exact).is_none(), "the mask's own edge");
+        assert!(edge(&square(60, 140)).is_none(), "the mask's own edge");
         let want = camera.ray_in_world([140.4, 100.5]).unwrap().direction;
-        for mask in [&dilated, &eroded] {
-            let direction = sight(mask).expect("an edge the points decide");
+        for mask in [&square(57, 143), &square(63, 137)] {
+            let direction = edge(mask).expect("an edge the points decide");
             assert!(direction.angle(&want) < 1e-4, "{direction:?}");
         }
     }
