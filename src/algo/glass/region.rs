@@ -2,7 +2,8 @@
 //! glass's edge lies between its pixels.
 //!
 //! The region is the mask without the pixels that show a point in front of the pane's
-//! plane (towards the camera, by more than the plane's own inlier distance), grown into
+//! plane (towards the camera, by more than a tolerance: the glass returns' noise where the
+//! plane sits on them), grown into
 //! the neighbouring pixels that show the glass or what lies behind it, up to a reach from
 //! the mask. Through a window nothing lies in front of its glass, so the frame bounds the
 //! glass on every side: a mask that bleeds over the frame loses the bleed, one that stops
@@ -14,8 +15,8 @@
 //! it (a pixel of the mask taken out for the point it shows in front, or one taken in for
 //! the glass it shows), midway between the two points' lines of sight, as the glass's edge
 //! lies between the last sample that shows it and the first that does not. The pixels'
-//! whole sides there would add the part of each pixel seen on the frame (2–5 % of a pane's
-//! area on the scan demo).
+//! whole sides there would add the part of each pixel seen on the frame (up to 3 % of a
+//! pane's area on the scan demo).
 
 use nalgebra::Vector3;
 
