@@ -213,7 +213,8 @@ pub fn extract_pane(
         let anchor = pane_anchor(view, &inside, cloud, &frame, on_frame, &normal, params);
         fitted.centroid += normal * normal.dot(&(anchor.point - fitted.centroid));
         if let Some(spread) = anchor.returns_spread {
-            on_plane_within = (GLASS_NOISE_SPREADS * spread).min(tolerance);
+            let floor = MIN_GLASS_NOISE_FRACTION * median;
+            on_plane_within = (GLASS_NOISE_SPREADS * spread).max(floor).min(tolerance);
         }
     }
     if params.outline == PaneOutline::Mask {
@@ -323,6 +324,10 @@ struct PaneAnchor {
 /// How many robust spreads of the glass returns in front of the plane a pixel's point may
 /// lie and still show the glass.
 const GLASS_NOISE_SPREADS: f64 = 3.0;
+
+/// The smallest such distance, as a share of the frame's median range (noise-free glass
+/// returns have no spread; this is a millimetre at a metre).
+const MIN_GLASS_NOISE_FRACTION: f64 = 1e-3;
 
 /// How far the glass region may grow beyond its mask, in band widths: a mask eroded by
 /// 3 px (against a 2 px band on the scan demo's panoramas) is carried up to its frame,
