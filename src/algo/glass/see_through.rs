@@ -15,7 +15,7 @@
 use nalgebra::Vector3;
 
 use super::dbscan::dbscan_1d;
-use crate::algo::damage::geometry::{Plane, fit_plane, rms_distance, robust_spread};
+use crate::algo::damage::geometry::{Plane, fit_plane, median, rms_distance, robust_spread};
 use crate::algo::projection::Observation;
 
 /// The robust spread (1.4826 × the median absolute offset) of a planar object's own points
@@ -79,7 +79,8 @@ pub fn keep_own_plane(
     let limit = farthest(&depths, &own);
     let sees_through = depths.iter().any(|&d| d > limit);
     let own_points: Vec<Vector3<f64>> = own.iter().map(|&k| points[k]).collect();
-    let Some((plane, behind)) = own_plane(&own_points, centre, median(&depths)) else {
+    let Some((plane, behind)) = own_plane(&own_points, centre, median(&depths).unwrap_or(0.0))
+    else {
         return if sees_through {
             (0..points.len()).filter(|&k| depths[k] <= limit).collect()
         } else {
@@ -94,7 +95,7 @@ pub fn keep_own_plane(
         if backing.is_empty() {
             return all();
         }
-        (-median(&backing) / 2.0).max(behind)
+        (-median(&backing).unwrap_or(0.0) / 2.0).max(behind)
     };
     (0..points.len()).filter(|&k| offsets[k] >= -cut).collect()
 }
@@ -131,20 +132,14 @@ fn own_plane(
     planar.then_some((plane, behind))
 }
 
-/// The median of `values` (0 when empty).
-fn median(values: &[f64]) -> f64 {
-    if values.is_empty() {
-        return 0.0;
-    }
-    let mut sorted = values.to_vec();
-    let mid = sorted.len() / 2;
-    *sorted.select_nth_unstable_by(mid, f64::total_cmp).1
-}
-
 /// The object's own surface among depth clusters: the nearest that holds at least
 /// [`MIN_SHARE`] of the points, `None` when none does.
 fn own_cluster(depths: &[f64], eps_fraction: f64, min_points: usize) -> Option<Vec<usize>> {
-    let clusters = dbscan_1d(depths, eps_fraction * median(depths), min_points);
+    let clusters = dbscan_1d(
+        depths,
+        eps_fraction * median(depths).unwrap_or(0.0),
+        min_points,
+    );
     let needed = (MIN_SHARE * depths.len() as f64).ceil() as usize;
     clusters.into_iter().find(|c| c.len() >= needed)
 }
