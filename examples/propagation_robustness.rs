@@ -5,7 +5,10 @@
 //! 002's.
 //!
 //! `cargo run --release --example propagation_robustness -- DIR [seeds=3,5,11]
-//! [points=300000] [triples=3]`: scenes are generated into DIR once and reused.
+//! [points=300000] [triples=3] [only=TEXT,…]`: scenes are generated into DIR once and
+//! reused; `only` keeps the rows whose case and criteria contain every text, a text
+//! being alternatives split by `/` (`only=Robust,eroded/dilated`), to rerun part of the
+//! table.
 
 use std::path::Path;
 
@@ -31,6 +34,13 @@ fn main() -> anyhow::Result<()> {
         .collect::<Result<_, _>>()?;
     let points: usize = get("points", "300000").parse()?;
     let triples: usize = get("triples", "3").parse()?;
+    let only = get("only", "");
+    let wanted = |row: &str| {
+        only.is_empty()
+            || only
+                .split(',')
+                .all(|text| text.split('/').any(|alt| row.contains(alt)))
+    };
     let perturbations = [
         Perturbation::Exact,
         Perturbation::Shifted(2, 2),
@@ -89,6 +99,9 @@ fn main() -> anyhow::Result<()> {
                     };
                     params.growing.gsd_m = gsd;
                     for p in perturbations {
+                        if !wanted(&format!("{name}, {} | {criteria:?}", p.name())) {
+                            continue;
+                        }
                         let (mut worst, mut sum, mut leak) = (f64::INFINITY, 0.0, 0.0f64);
                         let (mut worst_all, mut sum_all) = (f64::INFINITY, 0.0);
                         for (set, counted) in sets.iter().zip(&counted) {

@@ -135,9 +135,10 @@ fn fixture(seed: u64, contrast: Contrast) -> &'static Fixture {
 }
 
 /// Masks a few pixels off keep most of what the photos see, without leaking into stone,
-/// and far better than seed 002's criteria keep it (measured, worst of seeds 3 and 11:
-/// exact 0.948, shifted 0.911, dilated 0.934, eroded 0.821, leak ≤ 0.24 %; seed 002's
-/// on dilated masks 0.33–0.38).
+/// and far better than seed 002's criteria keep it (measured over these two triples,
+/// worst of seeds 3 and 11: eroded 0.883, the others as in `BENCHMARKS.md`'s three-triple
+/// table: exact 0.949, shifted 0.914, dilated 0.938, leak ≤ 0.35 %; seed 002's on dilated
+/// masks 0.33–0.38).
 #[test]
 fn imperfect_masks_on_unseen_seeds() {
     for seed in [3, 11] {
@@ -147,7 +148,7 @@ fn imperfect_masks_on_unseen_seeds() {
             (Perturbation::Shifted(2, 2), 0.87),
             (Perturbation::Shifted(-2, -2), 0.87),
             (Perturbation::Dilated(2), 0.90),
-            (Perturbation::Eroded(2), 0.78),
+            (Perturbation::Eroded(2), 0.83),
         ];
         for (perturbation, bound) in cases {
             let w = f.worst(&f.scene, perturbation, Criteria::Robust);
@@ -213,9 +214,11 @@ fn other_units_give_the_same_result() {
 /// Anomalies within ΔE 10 of their stone (grey-green lichen on grey stone) grow without
 /// flooding it, also from masks that bleed over their borders, whose seeds hold the stone
 /// around them: growth must not follow that stone's tone across the wall (measured: seed
-/// 5 exact 0.863, shifted 0.829, dilated 0.874, leak ≤ 0.31 %; seed 11 dilated 0.842,
-/// leak 0.36 %, where judging candidates against the patch's surround alone gave 0.654
-/// and a 5.6 % leak).
+/// 5 exact 0.859, shifted 0.845, dilated 0.879, leak ≤ 0.26 %; seed 11 dilated 0.842,
+/// leak 0.42 %, where judging candidates against the patch's surround alone gave 0.654
+/// and a 5.6 % leak). Masks short of their patches leave a rim labelled as the stone
+/// around, near the masks' borders; the class seeded next to it takes it back (measured:
+/// seed 5 0.790, seed 11 0.717; without that test 0.705 and 0.636).
 #[test]
 fn low_contrast_classes() {
     let cases = [
@@ -223,6 +226,8 @@ fn low_contrast_classes() {
         (5, Perturbation::Shifted(2, 2), 0.79, 0.003),
         (5, Perturbation::Dilated(2), 0.83, 0.006),
         (11, Perturbation::Dilated(2), 0.78, 0.006),
+        (5, Perturbation::Eroded(2), 0.75, 0.003),
+        (11, Perturbation::Eroded(2), 0.68, 0.003),
     ];
     for (seed, perturbation, bound, leak) in cases {
         let f = fixture(seed, Contrast::Low);

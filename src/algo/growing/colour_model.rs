@@ -208,6 +208,18 @@ impl ClassColour {
         }
     }
 
+    /// The class model's log density at `lab`.
+    pub fn class_log_density(&self, lab: Lab) -> f32 {
+        self.class.log_density(lab)
+    }
+
+    /// Whether this class explains `lab` [`LIKELIHOOD_RATIO`] times better than a class
+    /// of log density `other_log_density` there, `lab` lying within its reach.
+    pub fn explains_better(&self, lab: Lab, other_log_density: f32) -> bool {
+        !beyond(self.class.mahalanobis2(lab), REACH * REACH)
+            && self.class.log_density(lab) - other_log_density >= LIKELIHOOD_RATIO.ln()
+    }
+
     /// Whether `lab` passes (see the module docs): `Some((m², confidence))`, its squared
     /// distance to the class in standard deviations (what ranks competing classes) and
     /// `1 − m / REACH`.

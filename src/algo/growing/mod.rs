@@ -14,8 +14,9 @@
 //!      points the photos' evidence blocks and the other classes' trusted seeds — and
 //!      than to such points over the whole cloud ([`colour_model`], [`patches`]).
 //!      Projected labels growth does not trust (a small margin over the other votes, or
-//!      seen only near mask borders) are judged against the surround first, and reopened
-//!      when their colour speaks against their class;
+//!      seen only near mask borders) are reopened first when their colour speaks against
+//!      their class: their surround, or a class seeded next to them, explains it better
+//!      ([`reopen`]);
 //!    - [`ColourRule::Threshold`] (seed 002's rule): the CIE76 ΔE*ab between the
 //!      candidate's colour and the class colour (the running mean of its members in
 //!      CIELAB) is at most the class's threshold: `max_delta_e`, raised for textured
@@ -58,6 +59,7 @@ mod forecast;
 mod gaps;
 mod members;
 mod patches;
+mod reopen;
 mod settings;
 mod wave;
 

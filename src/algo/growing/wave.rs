@@ -25,6 +25,7 @@ use super::colour_model::ClassColour;
 use super::gaps::{box_box_gap2, box_gap2};
 use super::members::{Criteria, Member, Members};
 use super::patches::{SeedPatches, seed_patches};
+use super::reopen::{ReopenInputs, reopened_seeds};
 use super::{
     ClassCount, Colors, ColourRule, GrowingInput, GrowingParams, NormalReference, Normals,
 };
@@ -257,18 +258,18 @@ impl<'a> State<'a> {
                 _ => None,
             };
             // Untrusted labels keep their class unless their colour speaks against it.
-            let reopened: Vec<u32> = match (&colours, input.weak, colors.as_deref()) {
-                (Some(models), Some(weak), Some(colors)) => patches
-                    .seeds
-                    .par_iter()
-                    .filter(|&&(s, patch)| {
-                        weak.contains(s as usize)
-                            && models[usize::from(patch)]
-                                .as_ref()
-                                .is_some_and(|m| m.contradicts(srgb_to_lab(colors[s as usize])))
-                    })
-                    .map(|&(s, _)| s)
-                    .collect(),
+            let reopened = match (&colours, input.weak, colors.as_deref()) {
+                (Some(models), Some(weak), Some(colors)) => reopened_seeds(
+                    index,
+                    &levels,
+                    &ReopenInputs {
+                        patches: &patches,
+                        models,
+                        weak,
+                        colors,
+                        block: (&block, &block_start),
+                    },
+                ),
                 _ => Vec::new(),
             };
             for &s in &reopened {
@@ -809,7 +810,7 @@ const MIN_POINTS_PER_RUN: usize = 48;
 
 /// The runs growth works on: cells of the first level at least `radius` wide that hold
 /// [`MIN_POINTS_PER_RUN`] points on average.
-fn run_level(index: &SpatialIndex, radius: f32) -> LevelCells {
+pub(super) fn run_level(index: &SpatialIndex, radius: f32) -> LevelCells {
     let mut level = index.level_for_radius(radius);
     loop {
         let runs = index.level_cell_count(level);
@@ -825,7 +826,7 @@ const BLOCK_CHUNK: usize = 1024;
 
 /// The occupied runs of every run's 3×3×3 block, flattened, and where each run's list
 /// starts (looked up once: a wave would otherwise hash 27 coordinates per run it visits).
-fn block_runs(index: &SpatialIndex, levels: &LevelCells) -> (Vec<u32>, Vec<u32>) {
+pub(super) fn block_runs(index: &SpatialIndex, levels: &LevelCells) -> (Vec<u32>, Vec<u32>) {
     let (level, runs) = (levels.level(), levels.run_count());
     let parts: Vec<(Vec<u32>, Vec<u32>)> = (0..runs.div_ceil(BLOCK_CHUNK))
         .into_par_iter()
