@@ -165,6 +165,7 @@ pub fn run(args: &GlassArgs) -> anyhow::Result<()> {
             windows_seen.insert(instance);
             let view = WindowView {
                 instance,
+                identified: masks.instances.is_some(),
                 mask: &mask,
                 camera: &image.camera,
                 index: &index,

@@ -341,7 +341,7 @@ fn glass_panes_from_exact_dilated_and_eroded_masks_stay_within_their_margins() {
     // 1.7 %; glass masks dilated by 3 px up to 0.014 m, 0.00°, 1.6 % (the bleed onto the
     // frame is taken back: 36 % without; with the glass's edges on the pixels' whole sides
     // and the frame's sides within the plane's inlier distance taken for glass, 4.8 %);
-    // eroded by 3 px up to 0.016 m, 0.18°, 1.6 %, with no pane lost or added (a band as
+    // eroded by 3 px up to 0.016 m, 0.04°, 1.6 %, with no pane lost or added (a band as
     // wide outside the hull as inside misses the frame there: panes placed 17 m out,
     // panes from views of a window cut by the image's edge). Seed 001 reports 0.09 m,
     // 3.14° and 0.27 m². The angle margin catches a normal from the frame ring alone (up
@@ -394,6 +394,26 @@ fn glass_panes_from_exact_dilated_and_eroded_masks_stay_within_their_margins() {
             }
         }
     }
+}
+
+/// Seed 3's eroded masks: a grazing view of window 1's thin mask fits its plane to the
+/// room behind the glass, 30 cm in and turned 73°. The masks' instance ids say it is still
+/// window 1, so it is outvoted (within 0.5° of the truth); merged by distance it was a
+/// fourth pane, and its pull on the normal gave 1.4°.
+#[test]
+fn a_grazing_view_that_misses_its_window_is_outvoted_not_a_pane_of_its_own() {
+    let dir = Scratch::new("scan-glass-grazing");
+    let (demo, panoramas) = scan_and_panoramas(&dir, 3);
+    let eroded = dir.path("eroded");
+    eroded_glass_masks(&demo, &eroded, 3);
+    let e = glass_errors(&dir, &demo, &panoramas, &eroded, "eroded", &[]);
+    let count = |key: &str| e[key].as_u64();
+    assert_eq!(
+        (count("found"), count("predicted_panes")),
+        (Some(3), Some(3)),
+        "{e}"
+    );
+    assert!(e["angle_deg"]["max"].as_f64().unwrap() <= 1.0, "{e}");
 }
 
 #[test]

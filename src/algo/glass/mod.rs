@@ -75,6 +75,8 @@ pub struct ViewPane {
     pub pane: GlassPane,
     /// |cos| of the angle between the view's line of sight to the pane and its normal.
     pub facing: f64,
+    /// Whether the pane's `object_id` names its window in every image ([`WindowView`]).
+    pub identified: bool,
 }
 
 /// Options of [`extract_pane`].
@@ -156,6 +158,9 @@ impl Default for GlassParams {
 pub struct WindowView<'a> {
     /// The window's instance id.
     pub instance: u32,
+    /// Whether `instance` names the window in every image (an instance mask's id), not
+    /// only in this one (a connected component's number).
+    pub identified: bool,
     /// Its mask.
     pub mask: &'a Mask,
     /// The image's camera (its centre is where depths are measured from).
@@ -246,6 +251,7 @@ pub fn extract_pane(
             points: frame.len(),
         },
         facing: sight.dot(&normal).abs(),
+        identified: view.identified,
     })
 }
 
@@ -356,25 +362,32 @@ fn near_border(mask: &Mask, margin: f64) -> bool {
     x0 < margin || y0 < margin || x1 + margin >= mask.width() || y1 + margin >= mask.height()
 }
 
-/// Panes of the same window from several images, merged: panes whose centres are closer
-/// than half the smaller one's smaller side are one window, keeping the first one's id.
-/// Its centre, area and sides are the views' weighted medians, its normal their weighted
-/// mean (normals aligned first). A view weighs its frame points times the fourth power of
-/// its facing: a view at 60° to the pane (facing ½) weighs a sixteenth of a frontal one,
-/// as the reveal hides the pane's near edge from it and its cut points move most with the
-/// plane's errors; the median keeps such a view, whose band may have caught only the
-/// wall, from pulling the pane (its area up to twice the pane's on the scan demo).
+/// Panes of the same window from several images, merged. Views of one instance id are
+/// one window when the id names it in every image ([`ViewPane::identified`]), however far
+/// apart their panes: a view whose plane found the reveal or the room is still that
+/// window's, and is outvoted rather than reported as a window of its own. Otherwise panes
+/// whose centres are closer than half the smaller one's smaller side are one window,
+/// keeping the first one's id. Its centre, area, sides and normal (the views' normals
+/// aligned, then renormalized) are the views' weighted medians. A view weighs its frame
+/// points times the fourth power of its facing: a view at 60° to the pane (facing ½)
+/// weighs a sixteenth of a frontal one, as the reveal hides the pane's near edge from it
+/// and its cut points move most with the plane's errors; the median keeps such a view,
+/// whose band may have caught only the wall, from pulling the pane (its area up to twice
+/// the pane's on the scan demo).
 pub fn merge_panes(panes: Vec<ViewPane>) -> Vec<GlassPane> {
     let mut groups: Vec<Vec<ViewPane>> = Vec::new();
     for view in panes {
         let centre = Vector3::from(view.pane.centroid);
         let size = view.pane.width_m.min(view.pane.height_m);
-        let near = groups.iter_mut().find(|g| {
-            let first = &g[0].pane;
-            let limit = 0.5 * size.min(first.width_m.min(first.height_m));
-            (Vector3::from(first.centroid) - centre).norm() < limit
-        });
-        match near {
+        let same = |g: &&mut Vec<ViewPane>| {
+            let first = &g[0];
+            if view.identified {
+                return first.identified && first.pane.object_id == view.pane.object_id;
+            }
+            let limit = 0.5 * size.min(first.pane.width_m.min(first.pane.height_m));
+            (Vector3::from(first.pane.centroid) - centre).norm() < limit
+        };
+        match groups.iter_mut().find(same) {
             Some(group) => group.push(view),
             None => groups.push(vec![view]),
         }
@@ -385,17 +398,23 @@ pub fn merge_panes(panes: Vec<ViewPane>) -> Vec<GlassPane> {
 fn average(group: Vec<ViewPane>) -> GlassPane {
     let weight = |v: &ViewPane| v.pane.points.max(1) as f64 * v.facing.powi(4).max(1e-6);
     let weights: Vec<f64> = group.iter().map(weight).collect();
-    let total: f64 = weights.iter().sum();
     let reference = Vector3::from(group[0].pane.normal);
-    let mut normal = Vector3::zeros();
-    for (view, w) in group.iter().zip(&weights) {
-        let n = Vector3::from(view.pane.normal);
-        normal += if n.dot(&reference) < 0.0 { -n } else { n } * (w / total);
-    }
+    let aligned: Vec<Vector3<f64>> = group
+        .iter()
+        .map(|v| {
+            let n = Vector3::from(v.pane.normal);
+            if n.dot(&reference) < 0.0 { -n } else { n }
+        })
+        .collect();
+    let median_of = |values: &[f64]| weighted_median(values, &weights);
     let median = |value: fn(&GlassPane) -> f64| {
         let values: Vec<f64> = group.iter().map(|v| value(&v.pane)).collect();
-        weighted_median(&values, &weights)
+        median_of(&values)
     };
+    let normal = Vector3::from_fn(|axis, _| {
+        let values: Vec<f64> = aligned.iter().map(|n| n[axis]).collect();
+        median_of(&values)
+    });
     GlassPane {
         object_id: group[0].pane.object_id,
         centroid: [
@@ -476,6 +495,7 @@ mod tests {
     ) -> (PaneAnchor, Mask) {
         let view = WindowView {
             instance: 1,
+            identified: true,
             mask,
             camera,
             index,
@@ -550,6 +570,7 @@ mod tests {
                 points: 100,
             },
             facing,
+            identified: false,
         };
         let panes = merge_panes(vec![
             view(1.50, -0.15, 1.0),
@@ -560,6 +581,41 @@ mod tests {
         let pane = &panes[0];
         assert!((1.50..=1.52).contains(&pane.area_m2), "{pane:?}");
         assert_eq!(pane.centroid[1], -0.15);
+    }
+
+    /// A grazing view of a thin mask whose plane found the room through the window, 40 cm
+    /// in, 70 cm aside and turned 74°: with the window's id known in every image it is that window's
+    /// view and is outvoted (the plane's normal stays within 0.1° of the frontal views');
+    /// with only its connected component's number it is a pane of its own.
+    #[test]
+    fn views_of_one_identified_window_merge_however_far_apart() {
+        let view = |[x, y]: [f64; 2], normal: [f64; 3], points: usize, identified| ViewPane {
+            pane: GlassPane {
+                object_id: 1,
+                centroid: [x, y, 1.5],
+                normal,
+                area_m2: 1.5,
+                width_m: 1.2,
+                height_m: 1.25,
+                points,
+            },
+            facing: 0.9,
+            identified,
+        };
+        let turned = [0.96, -0.28, 0.0];
+        let views = |identified| {
+            vec![
+                view([1.0, -0.15], [0.0, 1.0, 0.0], 700, identified),
+                view([1.0, -0.15], [0.001, 1.0, 0.0], 500, identified),
+                view([0.3, -0.55], turned, 300, identified),
+            ]
+        };
+        let merged = merge_panes(views(true));
+        assert_eq!(merged.len(), 1, "{merged:?}");
+        let n = Vector3::from(merged[0].normal);
+        assert!(n.angle(&Vector3::y()).to_degrees() < 0.1, "{n:?}");
+        assert_eq!(merged[0].centroid[1], -0.15);
+        assert_eq!(merge_panes(views(false)).len(), 2);
     }
 
     /// A window whose mask stops a few pixels short of the image's edge may be cut off

@@ -188,6 +188,7 @@ mod tests {
     fn view<'a>(mask: &'a Mask, camera: &'a Camera, index: &'a PixelIndex) -> WindowView<'a> {
         WindowView {
             instance: 1,
+            identified: true,
             mask,
             camera,
             index,
