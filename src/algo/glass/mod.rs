@@ -584,9 +584,10 @@ mod tests {
     }
 
     /// A grazing view of a thin mask whose plane found the room through the window, 40 cm
-    /// in, 70 cm aside and turned 74°: with the window's id known in every image it is that window's
-    /// view and is outvoted (the plane's normal stays within 0.1° of the frontal views');
-    /// with only its connected component's number it is a pane of its own.
+    /// in, 70 cm aside and turned 74°: with the window's id known in every image it is
+    /// that window's view and is outvoted (the plane's normal stays within 0.1° of the
+    /// frontal views'); with only its connected component's number it is a pane of its
+    /// own.
     #[test]
     fn views_of_one_identified_window_merge_however_far_apart() {
         let view = |[x, y]: [f64; 2], normal: [f64; 3], points: usize, identified| ViewPane {
