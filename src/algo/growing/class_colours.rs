@@ -65,17 +65,31 @@ pub(super) fn class_colours(
     patches: &SeedPatches,
 ) -> Vec<Option<ClassColour>> {
     let count = patches.class_of_patch.len();
-    let classes = count - patches.shared;
-    // Per patch, then per class (for the shared patches): all seeds and the trusted ones.
-    let mut seeds: Vec<Vec<usize>> = vec![Vec::new(); count + classes];
-    let mut trusted: Vec<Vec<usize>> = vec![Vec::new(); count + classes];
+    let lists = count + (count - patches.shared);
+    // Per patch, then per class (for the shared patches), the seeds a model reads: an even
+    // stride of its own seeds, the trusted ones (all when none is), picked in two walks
+    // over the seeds rather than listing every seed of every patch and class.
+    let lists_of = |patch: u16| {
+        let patch = usize::from(patch);
+        [patch, count + usize::from(patches.class_of_patch[patch])]
+    };
+    let (mut all, mut trusted) = (vec![0usize; lists], vec![0usize; lists]);
     for &(slot, patch) in &patches.seeds {
-        let (slot, patch) = (slot as usize, usize::from(patch));
-        let class = count + usize::from(patches.class_of_patch[patch]);
-        for list in [patch, class] {
-            seeds[list].push(slot);
-            if inputs.trusted(slot) {
-                trusted[list].push(slot);
+        let is_trusted = inputs.trusted(slot as usize);
+        for list in lists_of(patch) {
+            all[list] += 1;
+            trusted[list] += usize::from(is_trusted);
+        }
+    }
+    let own_count: Vec<usize> = (0..lists)
+        .map(|l| if trusted[l] > 0 { trusted[l] } else { all[l] })
+        .collect();
+    let mut own = vec![Picks::default(); lists];
+    for &(slot, patch) in &patches.seeds {
+        let is_trusted = inputs.trusted(slot as usize);
+        for list in lists_of(patch) {
+            if is_trusted || trusted[list] == 0 {
+                own[list].offer(slot as usize, own_count[list]);
             }
         }
     }
@@ -98,15 +112,11 @@ pub(super) fn class_colours(
             } else {
                 p
             };
-            let own = if trusted[list].is_empty() {
-                &seeds[list]
-            } else {
-                &trusted[list]
-            };
-            let samples: Vec<Lab> = strided(own, MAX_SAMPLES).map(|&s| inputs.lab(s)).collect();
+            let own = &own[list];
+            let samples: Vec<Lab> = own.samples.iter().map(|&s| inputs.lab(s)).collect();
             let class = ColourModel::fit(&samples)?;
-            let id = inputs.class[*own.first()?];
-            let surround = surround_samples(index, levels, inputs, own, id);
+            let id = inputs.class[*own.samples.first()?];
+            let surround = surround_samples(index, levels, inputs, &own.around, id);
             let elsewhere = elsewhere
                 .iter()
                 .find(|(class, _)| *class == id)
@@ -120,16 +130,17 @@ pub(super) fn class_colours(
         .collect()
 }
 
-/// The colours known not to be class `id` around a spread of the seeds `own`.
+/// The colours known not to be class `id` around the seeds `around`.
 fn surround_samples(
     index: &SpatialIndex,
     levels: &LevelCells,
     inputs: &ColourInputs,
-    own: &[usize],
+    around: &[usize],
     id: u16,
 ) -> Vec<Lab> {
     let level = levels.level();
-    let mut runs: Vec<usize> = strided(own, SURROUND_SEEDS)
+    let mut runs: Vec<usize> = around
+        .iter()
         .flat_map(|&slot| {
             let cell = index.cell_of_slot(slot);
             let centre = index.coarse_coords(cell, level).map(i64::from);
@@ -161,9 +172,35 @@ fn elsewhere_samples(inputs: &ColourInputs, id: u16) -> Vec<Lab> {
         .collect()
 }
 
+/// The seeds a patch's or class's models read, out of its `n` own seeds offered in slot
+/// order: every `⌈n / MAX_SAMPLES⌉`-th for the class model, every
+/// `⌈n / SURROUND_SEEDS⌉`-th for where its surround is sampled (the first of each).
+#[derive(Clone, Debug, Default)]
+struct Picks {
+    offered: usize,
+    samples: Vec<usize>,
+    around: Vec<usize>,
+}
+
+impl Picks {
+    fn offer(&mut self, slot: usize, n: usize) {
+        let k = self.offered;
+        self.offered += 1;
+        if k.is_multiple_of(stride(n, MAX_SAMPLES)) {
+            self.samples.push(slot);
+        }
+        if k.is_multiple_of(stride(n, SURROUND_SEEDS)) {
+            self.around.push(slot);
+        }
+    }
+}
+
+/// The step that keeps at most `max` of `n` items.
+fn stride(n: usize, max: usize) -> usize {
+    n.div_ceil(max.max(1)).max(1)
+}
+
 /// At most `max` items of `items`, evenly strided.
 fn strided<T>(items: &[T], max: usize) -> impl Iterator<Item = &T> {
-    items
-        .iter()
-        .step_by(items.len().div_ceil(max.max(1)).max(1))
+    items.iter().step_by(stride(items.len(), max))
 }
