@@ -746,6 +746,7 @@ fn map_images(
                 let through = see_through_points(
                     &objects.observations,
                     |o| Vector3::from(slots[o.row as usize].map(f64::from)),
+                    cloud.colors.as_deref(),
                     image.camera.center_in_world() - cloud.origin,
                     SEE_THROUGH_EPS,
                     SEE_THROUGH_MIN_POINTS,

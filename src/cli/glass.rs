@@ -316,8 +316,13 @@ fn collect_objects(
     }
     let cut_off = instances_on_edge(view.instances);
     for (instance, (class, points, positions)) in here {
+        let colours: Option<Vec<[u8; 3]>> = cloud
+            .colors
+            .as_ref()
+            .map(|c| points.iter().map(|&p| c[p as usize]).collect());
         let kept = keep_own_plane(
             &positions,
+            colours.as_deref(),
             centre,
             params.depth_eps_fraction,
             params.min_points,
