@@ -25,6 +25,7 @@
 pub mod arch;
 pub mod cache;
 pub mod cameras;
+pub mod click_loop;
 pub mod export;
 pub mod ground_truth;
 pub mod materials;

@@ -12,7 +12,7 @@ use crate::algo::propagate::{MaskedImage, PropagateParams, PropagateReport, prop
 use crate::algo::spatial_index::{IndexParams, SpatialIndex};
 use crate::io::masks::ImageMasks;
 use crate::model::labels::class_id;
-use crate::model::{LabelImage, Scene};
+use crate::model::{LabelImage, PointCloud, Scene};
 use crate::util::rng::SplitMix64;
 
 /// Seed 002's anomaly classes, whose IoU is averaged.
@@ -78,20 +78,10 @@ pub fn random_photo_sets(
         .collect()
 }
 
-/// The anomaly points of the patches some of `photos` see (a patch is a connected
-/// component of one anomaly class's true points, linked within three point spacings; it is
-/// seen when at least [`SEEN_POINTS`] of its points are visible in one photo, on a surface
-/// the photo resolves, on a ground-truth mask pixel of their class). A patch none of them
-/// sees can only be found by chance, not by propagation: the suite judges propagation on
-/// the others. One flag per point: `false` for the anomaly points of unseen patches.
-pub fn seen_patches(
-    site: &Site,
-    scene: &Scene,
-    masks: &[ImageMasks],
-    truth: &[u16],
-    photos: &[usize],
-) -> Result<Vec<bool>, String> {
-    let cloud = scene.cloud.as_ref().ok_or("the scene has no cloud")?;
+/// Each point's anomaly patch (a connected component of one anomaly class's true points,
+/// linked within three point spacings), numbered from 0 in cloud order; `None` for points
+/// of no anomaly class.
+pub fn anomaly_patches(cloud: &PointCloud, truth: &[u16]) -> Vec<Option<u32>> {
     let anomaly: Vec<usize> = (0..truth.len())
         .filter(|&i| ANOMALIES.contains(&truth[i]))
         .collect();
@@ -117,7 +107,30 @@ pub fn seen_patches(
             }
         }
     }
-    let mut seen_in_patch = std::collections::HashMap::<usize, usize>::new();
+    let mut number = std::collections::HashMap::<usize, u32>::new();
+    let mut patches = vec![None; truth.len()];
+    for &i in &anomaly {
+        let next = number.len() as u32;
+        patches[i] = Some(*number.entry(root(&mut parent, i)).or_insert(next));
+    }
+    patches
+}
+
+/// The anomaly points of the patches some of `photos` see ([`anomaly_patches`]; a patch is
+/// seen when at least [`SEEN_POINTS`] of its points are visible in one photo, on a surface
+/// the photo resolves, on a ground-truth mask pixel of their class). A patch none of them
+/// sees can only be found by chance, not by propagation: the suite judges propagation on
+/// the others. One flag per point: `false` for the anomaly points of unseen patches.
+pub fn seen_patches(
+    site: &Site,
+    scene: &Scene,
+    masks: &[ImageMasks],
+    truth: &[u16],
+    photos: &[usize],
+) -> Result<Vec<bool>, String> {
+    let cloud = scene.cloud.as_ref().ok_or("the scene has no cloud")?;
+    let patches = anomaly_patches(cloud, truth);
+    let mut seen_in_patch = std::collections::HashMap::<u32, usize>::new();
     for &k in photos {
         let Some(m) = masks.get(k) else { continue };
         let Some(classes) = m.classes.as_ref() else {
@@ -126,8 +139,9 @@ pub fn seen_patches(
         let camera = &scene.images[m.image].camera;
         let sightings =
             super::visibility::sightings(site, camera, cloud).map_err(|e| e.to_string())?;
-        let mut per_patch = std::collections::HashMap::<usize, usize>::new();
-        for &i in &anomaly {
+        let mut per_patch = std::collections::HashMap::<u32, usize>::new();
+        for (i, patch) in patches.iter().enumerate() {
+            let Some(patch) = *patch else { continue };
             let ok = sightings[i].is_some_and(|s| s.visible() && s.resolved())
                 && camera
                     .project(&cloud.world_position(i))
@@ -138,7 +152,7 @@ pub fn seen_patches(
                             && classes.values[(y * classes.width + x) as usize] == truth[i]
                     });
             if ok {
-                *per_patch.entry(root(&mut parent, i)).or_default() += 1;
+                *per_patch.entry(patch).or_default() += 1;
             }
         }
         for (patch, n) in per_patch {
@@ -146,12 +160,10 @@ pub fn seen_patches(
             *best = (*best).max(n);
         }
     }
-    let mut counts = vec![true; truth.len()];
-    for &i in &anomaly {
-        let patch = root(&mut parent, i);
-        counts[i] = seen_in_patch.get(&patch).is_some_and(|&n| n >= SEEN_POINTS);
-    }
-    Ok(counts)
+    Ok(patches
+        .iter()
+        .map(|patch| patch.is_none_or(|p| seen_in_patch.get(&p).is_some_and(|&n| n >= SEEN_POINTS)))
+        .collect())
 }
 
 /// Points of a patch one photo must see for the patch to count as seen.

@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 use std::sync::{Mutex, OnceLock};
 
 use ashlar::algo::propagate::{Criteria, PropagateParams};
+use ashlar::demo::click_loop::{PatchOutcome, click_every_patch};
 use ashlar::demo::robustness::{
     CaseResult, Perturbation, random_photo_sets, run_case, scaled, seen_patches,
 };
@@ -336,4 +337,48 @@ fn seed_23_end_corner_is_labelled_from_its_photo() {
         lichen_on_stone * 100 <= stone,
         "lichen grew over {lichen_on_stone} of {stone} stone points"
     );
+}
+
+/// The whole loop on one photo per patch: clicks → the weight-free segmenter's mask →
+/// that mask alone propagated (the photo annotated in part) → the patch's 3D IoU. Measured
+/// on seed 11 (`BENCHMARKS.md`, "The whole loop"): 18 of its 19 patches reach 0.8, 16 with
+/// one click; the last, a 35-point lichen patch, stays at 0.743, as growth takes back the
+/// projected labels of its rim. The healing patch a cast shadow crosses needs its second
+/// click on the shadowed part (0.51 when one colour model covered both clicks).
+#[test]
+fn clicks_on_one_photo_reach_each_patch_in_3d() {
+    let f = fixture(11, Contrast::Normal);
+    let site = Site::build(11);
+    let mut params = PropagateParams::default();
+    params.growing.gsd_m = f.scene.gsd_median().unwrap() as f32;
+    let outcomes = click_every_patch(&site, &f.scene, &f.masks, &f.truth, &params, 3, 0.8).unwrap();
+    for o in &outcomes {
+        println!(
+            "class {} ({} points), image {}: {:?}",
+            o.class, o.points, o.image, o.iou
+        );
+    }
+    assert!(
+        outcomes.len() >= 15,
+        "only {} patches clicked",
+        outcomes.len()
+    );
+    let last = |o: &PatchOutcome| *o.iou.last().unwrap();
+    let reached = outcomes.iter().filter(|o| last(o) >= 0.8).count();
+    assert!(
+        reached + 2 >= outcomes.len(),
+        "{reached} of {} reach 0.8",
+        outcomes.len()
+    );
+    let one_click = outcomes
+        .iter()
+        .filter(|o| o.clicks == 1 && last(o) >= 0.8)
+        .count();
+    assert!(
+        one_click + 4 >= outcomes.len(),
+        "{one_click} need one click"
+    );
+    for o in &outcomes {
+        assert!(last(o) >= 0.7, "{o:?}");
+    }
 }

@@ -6,9 +6,10 @@
 //! 1. The photo is resampled (triangle filter), converted to CIELAB and box-blurred so
 //!    stone texture does not dominate.
 //! 2. Round 0: a Gaussian is fitted to the colours within a small disk around each
-//!    positive click; pixels within a χ² bound of it (Mahalanobis² < 16.3, the 99.9 %
+//!    positive click; the pixels within a χ² bound of it (Mahalanobis² < 16.3, the 99.9 %
 //!    quantile for 3 degrees of freedom), more likely under it than under a 6-component
-//!    mixture of the whole image's colours, and connected to a click form the first mask.
+//!    mixture of the whole image's colours, and connected to its click, joined over the
+//!    clicks, form the first mask.
 //!    With only a box, the first mask is the box.
 //! 3. Rounds 1–3 (the EM loop of GrabCut, Rother et al. 2004): a 2-component mixture is
 //!    fitted to the (eroded) mask, a 4-component mixture to a local background ring (or the
@@ -203,6 +204,38 @@ mod tests {
         let iou = result.mask.iou(&truth);
         eprintln!("IoU {iou}");
         assert!(iou >= 0.8, "IoU {iou}");
+    }
+
+    /// A patch that a cast shadow crosses through its middle, clicked as interactive
+    /// segmentation is evaluated: the first click, deepest inside, lands on the shadow's
+    /// edge (half the patch); the corrections click the part missed, and each one after it
+    /// keeps the whole patch (one colour model over all the clicks' disks grew so wide with
+    /// the third that the photo's own colours explained every pixel better: 0.996 → 0.518).
+    #[test]
+    fn corrections_keep_a_patch_a_shadow_crosses() {
+        let (mut image, truth) = stone_with_lichen(800, 600, [400.0, 300.0], 120.0, 6);
+        for (x, y, p) in image.enumerate_pixels_mut() {
+            if y as f32 > 300.0 + 0.4 * (x as f32 - 400.0) {
+                p.0 = p.0.map(|c| (f32::from(c) * 0.35) as u8);
+            }
+        }
+        let mut points = interior_clicks(&truth, 1);
+        let mut ious = Vec::new();
+        loop {
+            let prompt = Prompt {
+                points: points.clone(),
+                ..Prompt::default()
+            };
+            let mask = best(&image, &prompt).mask;
+            ious.push(mask.iou(&truth));
+            match corrective_click(&truth, &mask) {
+                Some(next) if points.len() < 3 => points.push(next),
+                _ => break,
+            }
+        }
+        eprintln!("IoU after each click {ious:?}");
+        assert_eq!(ious.len(), 3);
+        assert!(ious[1..].iter().all(|&iou| iou >= 0.9), "{ious:?}");
     }
 
     #[test]

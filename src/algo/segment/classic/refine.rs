@@ -120,25 +120,45 @@ fn mask_where(seeds: &Seeds, inside: impl Fn(usize) -> bool + Sync) -> Mask {
         .unwrap_or_else(|| Mask::new(seeds.width as u32, seeds.height as u32))
 }
 
-/// Round 0: pixels connected to a click whose colour is within the χ² bound of the click
-/// disks' Gaussian and better explained by it than by the whole image's colour mixture.
+/// Round 0: for each positive click, the pixels connected to it whose colour is within the
+/// χ² bound of its disk's Gaussian and better explained by it than by the whole image's
+/// colour mixture; the union over the clicks. Each click has its own Gaussian, so clicks on
+/// an object's lit and shadowed parts each take their own part: one Gaussian over both
+/// disks would be so wide that the image's mixture explains every pixel better.
 fn initial_mask(lab: &LabImage, seeds: &Seeds) -> Mask {
     if seeds.positive.is_empty() {
         return mask_where(seeds, |i| seeds.in_box(i));
     }
-    let fg = samples(lab, |i| seeds.near(&seeds.positive, i, seeds.radius));
     let everything = samples(lab, |_| true);
-    let (Some(model), Some(image_model)) = (Gaussian::fit(&fg), Mixture::fit(&everything, 6))
-    else {
-        return mask_where(seeds, |i| seeds.forced(i) == Some(true));
+    let forced = || mask_where(seeds, |i| seeds.forced(i) == Some(true));
+    let Some(image_model) = Mixture::fit(&everything, 6) else {
+        return forced();
     };
-    let close = mask_where(seeds, |i| {
-        let p = lab.pixels[i];
-        seeds.forced(i) != Some(false)
-            && model.mahalanobis_sq(p) < CHI2_3_999
-            && model.log_density(p) as f32 > image_model.log_density(p)
-    });
-    keep_components_with(&close, &seeds.seed_pixels())
+    let mut union: Option<Mask> = None;
+    for (click, pixel) in seeds.positive.iter().zip(seeds.seed_pixels()) {
+        let fg = samples(lab, |i| {
+            seeds.near(std::slice::from_ref(click), i, seeds.radius)
+        });
+        let Some(model) = Gaussian::fit(&fg) else {
+            continue;
+        };
+        let close = mask_where(seeds, |i| {
+            let p = lab.pixels[i];
+            seeds.forced(i) != Some(false)
+                && model.mahalanobis_sq(p) < CHI2_3_999
+                && model.log_density(p) as f32 > image_model.log_density(p)
+        });
+        let part = keep_components_with(&close, &[pixel]);
+        match &mut union {
+            None => union = Some(part),
+            Some(all) => {
+                for (a, b) in all.as_mut_slice().iter_mut().zip(part.as_slice()) {
+                    *a |= *b;
+                }
+            }
+        }
+    }
+    union.unwrap_or_else(forced)
 }
 
 /// The smoothed, constrained log-likelihood ratio (foreground vs background) per pixel.
