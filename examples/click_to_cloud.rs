@@ -5,52 +5,34 @@
 //! `cargo run --release --example click_to_cloud -- DIR [seeds=3,5,11] [points=300000]`:
 //! scenes are generated into DIR once and reused.
 
-use std::path::Path;
+#[path = "common/args.rs"]
+mod args;
 
 use anyhow::Context;
+use args::Args;
 use ashlar::algo::propagate::PropagateParams;
+use ashlar::demo::Contrast;
 use ashlar::demo::click_loop::click_every_patch;
-use ashlar::demo::{Contrast, DemoParams, generate};
-use ashlar::io::masks::read_mask_dir;
-use ashlar::io::scene::{SceneOverrides, load_scene};
+use ashlar::demo::robustness::{TruthScene, load_or_generate, suite_params};
 
 /// The bar.
 const TARGET_IOU: f64 = 0.8;
 const MAX_CLICKS: usize = 3;
 
 fn main() -> anyhow::Result<()> {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let root = Path::new(args.first().context("usage: click_to_cloud DIR")?);
-    let get = |key: &str, default: &str| {
-        args.iter()
-            .find_map(|a| a.strip_prefix(&format!("{key}=")).map(str::to_owned))
-            .unwrap_or_else(|| default.to_owned())
-    };
-    let seeds: Vec<u64> = get("seeds", "3,5,11")
-        .split(',')
-        .map(str::parse)
-        .collect::<Result<_, _>>()?;
-    let points: usize = get("points", "300000").parse()?;
+    let args = Args::from_env();
+    let root = args.dir("click_to_cloud DIR")?;
+    let seeds = args.seeds("3,5,11")?;
+    let points: usize = args.get("points", "300000").parse()?;
     println!("seed | patches | reached 0.8 | clicks 1/2/3 | worst IoU | median IoU");
     for &seed in &seeds {
         let dir = root.join(format!("seed{seed}-Normal-{points}"));
-        if !dir.join("scene.json").is_file() {
-            let params = DemoParams {
-                out: dir.clone(),
-                points,
-                images: 12,
-                width: 1000,
-                height: 750,
-                seed,
-                contrast: Contrast::Normal,
-            };
-            generate(&params, &mut |_| {})?;
-        }
-        let scene = load_scene(&dir, &SceneOverrides::default())?;
-        let truth = ashlar::io::ply::read_point_cloud(&dir.join("gt/cloud_labels.ply"))?
-            .labels
-            .class;
-        let masks = read_mask_dir(&dir.join("gt/masks"), &scene, &scene.labels)?.masks;
+        let TruthScene {
+            scene,
+            truth,
+            masks,
+        } = load_or_generate(&suite_params(dir, seed, Contrast::Normal, points))
+            .map_err(anyhow::Error::msg)?;
         let site = ashlar::demo::site::Site::build(seed);
         let mut params = PropagateParams::default();
         params.growing.gsd_m = scene.gsd_median().context("no GSD")? as f32;

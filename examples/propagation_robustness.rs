@@ -10,31 +10,26 @@
 //! being alternatives split by `/` (`only=Robust,eroded/dilated`), to rerun part of the
 //! table.
 
-use std::path::Path;
+#[path = "common/args.rs"]
+mod args;
 
 use anyhow::Context;
+use args::Args;
 use ashlar::algo::propagate::{Criteria, PropagateParams};
-use ashlar::demo::robustness::{Perturbation, random_photo_sets, run_case, scaled, seen_patches};
-use ashlar::demo::{Contrast, DemoParams, generate};
-use ashlar::io::masks::read_mask_dir;
-use ashlar::io::scene::{SceneOverrides, load_scene};
+use ashlar::demo::Contrast;
+use ashlar::demo::robustness::{
+    Perturbation, TruthScene, load_or_generate, random_photo_sets, run_case, scaled, seen_patches,
+    suite_params,
+};
 use ashlar::model::Scene;
 
 fn main() -> anyhow::Result<()> {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let root = Path::new(args.first().context("usage: propagation_robustness DIR")?);
-    let get = |key: &str, default: &str| {
-        args.iter()
-            .find_map(|a| a.strip_prefix(&format!("{key}=")).map(str::to_owned))
-            .unwrap_or_else(|| default.to_owned())
-    };
-    let seeds: Vec<u64> = get("seeds", "3,5,11")
-        .split(',')
-        .map(str::parse)
-        .collect::<Result<_, _>>()?;
-    let points: usize = get("points", "300000").parse()?;
-    let triples: usize = get("triples", "3").parse()?;
-    let only = get("only", "");
+    let args = Args::from_env();
+    let root = args.dir("propagation_robustness DIR")?;
+    let seeds = args.seeds("3,5,11")?;
+    let points: usize = args.get("points", "300000").parse()?;
+    let triples: usize = args.get("triples", "3").parse()?;
+    let only = args.get("only", "");
     let wanted = |row: &str| {
         only.is_empty()
             || only
@@ -54,23 +49,12 @@ fn main() -> anyhow::Result<()> {
     for &seed in &seeds {
         for contrast in [Contrast::Normal, Contrast::Low] {
             let dir = root.join(format!("seed{seed}-{contrast:?}-{points}"));
-            if !dir.join("scene.json").is_file() {
-                let params = DemoParams {
-                    out: dir.clone(),
-                    points,
-                    images: 12,
-                    width: 1000,
-                    height: 750,
-                    seed,
-                    contrast,
-                };
-                generate(&params, &mut |_| {})?;
-            }
-            let scene = load_scene(&dir, &SceneOverrides::default())?;
-            let truth = ashlar::io::ply::read_point_cloud(&dir.join("gt/cloud_labels.ply"))?
-                .labels
-                .class;
-            let masks = read_mask_dir(&dir.join("gt/masks"), &scene, &scene.labels)?.masks;
+            let TruthScene {
+                scene,
+                truth,
+                masks,
+            } = load_or_generate(&suite_params(dir, seed, contrast, points))
+                .map_err(anyhow::Error::msg)?;
             let sets = random_photo_sets(masks.len(), 3, triples, seed);
             let site = ashlar::demo::site::Site::build(seed);
             let counted: Vec<Vec<bool>> = sets

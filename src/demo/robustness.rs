@@ -4,13 +4,17 @@
 //! table run the same cases through [`run_case`].
 
 use std::ops::ControlFlow;
+use std::path::PathBuf;
 
 use super::perturb::{dilated, eroded, shifted};
 use super::site::Site;
+use super::{Contrast, DemoParams};
 use crate::algo::metrics::{leak, mean_iou};
 use crate::algo::propagate::{MaskedImage, PropagateParams, PropagateReport, propagate};
 use crate::algo::spatial_index::{IndexParams, SpatialIndex};
-use crate::io::masks::ImageMasks;
+use crate::io::masks::{ImageMasks, read_mask_dir};
+use crate::io::ply::read_point_cloud;
+use crate::io::scene::{SceneOverrides, load_scene};
 use crate::model::labels::class_id;
 use crate::model::{LabelImage, PointCloud, Scene};
 use crate::util::rng::SplitMix64;
@@ -56,6 +60,51 @@ impl Perturbation {
             Self::Eroded(r) => eroded(mask, &ANOMALIES, r),
         }
     }
+}
+
+/// A demo scene with the ground truth the suites measure against.
+pub struct TruthScene {
+    /// The scene as a user opens it.
+    pub scene: Scene,
+    /// Per-point true classes, cloud order.
+    pub truth: Vec<u16>,
+    /// The ground-truth masks of its photos.
+    pub masks: Vec<ImageMasks>,
+}
+
+/// The suites' demo scene: `points` points, 12 photos of 1000 × 750, in `out`.
+pub fn suite_params(out: PathBuf, seed: u64, contrast: Contrast, points: usize) -> DemoParams {
+    DemoParams {
+        out,
+        points,
+        images: 12,
+        width: 1000,
+        height: 750,
+        seed,
+        contrast,
+    }
+}
+
+/// The demo scene of `params`, generated into `params.out` unless that already holds one,
+/// loaded with its ground truth.
+pub fn load_or_generate(params: &DemoParams) -> Result<TruthScene, String> {
+    let dir = &params.out;
+    if !dir.join("scene.json").is_file() {
+        super::generate(params, &mut |_| {}).map_err(|e| e.to_string())?;
+    }
+    let scene = load_scene(dir, &SceneOverrides::default()).map_err(|e| e.to_string())?;
+    let truth = read_point_cloud(&dir.join("gt/cloud_labels.ply"))
+        .map_err(|e| e.to_string())?
+        .labels
+        .class;
+    let masks = read_mask_dir(&dir.join("gt/masks"), &scene, &scene.labels)
+        .map_err(|e| e.to_string())?
+        .masks;
+    Ok(TruthScene {
+        scene,
+        truth,
+        masks,
+    })
 }
 
 /// `count` sets of `per_set` photo indices out of `images`, drawn with a generator seeded

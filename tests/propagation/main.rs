@@ -15,12 +15,12 @@ use std::sync::{Mutex, OnceLock};
 use ashlar::algo::propagate::{Criteria, PropagateParams};
 use ashlar::demo::click_loop::{PatchOutcome, click_every_patch};
 use ashlar::demo::robustness::{
-    CaseResult, Perturbation, random_photo_sets, run_case, scaled, seen_patches,
+    CaseResult, Perturbation, TruthScene, load_or_generate, random_photo_sets, run_case, scaled,
+    seen_patches, suite_params,
 };
 use ashlar::demo::site::Site;
-use ashlar::demo::{Contrast, DemoParams, generate};
-use ashlar::io::masks::{ImageMasks, read_mask_dir};
-use ashlar::io::scene::{SceneOverrides, load_scene};
+use ashlar::demo::{Contrast, DemoParams};
+use ashlar::io::masks::ImageMasks;
 use ashlar::model::Scene;
 
 /// Random photo triples per scene.
@@ -81,22 +81,12 @@ fn scene_dir(params: &DemoParams) -> PathBuf {
     ))
 }
 
-/// Generates the demo scene of `params` afresh and loads it: the scene, the per-point true
-/// classes (cloud order) and its ground-truth masks.
-fn generated(mut params: DemoParams) -> (Scene, Vec<u16>, Vec<ImageMasks>) {
+/// Generates the demo scene of `params` afresh and loads it with its ground truth.
+fn generated(mut params: DemoParams) -> TruthScene {
     let dir = scene_dir(&params);
     let _ = std::fs::remove_dir_all(&dir);
-    params.out = dir.clone();
-    generate(&params, &mut |_| {}).unwrap();
-    let scene = load_scene(&dir, &SceneOverrides::default()).unwrap();
-    let truth = ashlar::io::ply::read_point_cloud(&dir.join("gt/cloud_labels.ply"))
-        .unwrap()
-        .labels
-        .class;
-    let masks = read_mask_dir(&dir.join("gt/masks"), &scene, &scene.labels)
-        .unwrap()
-        .masks;
-    (scene, truth, masks)
+    params.out = dir;
+    load_or_generate(&params).unwrap()
 }
 
 /// The scenes generated so far, by seed and contrast.
@@ -109,15 +99,11 @@ fn fixture(seed: u64, contrast: Contrast) -> &'static Fixture {
     if let Some((.., f)) = cache.iter().find(|(s, c, _)| *s == seed && *c == contrast) {
         return f;
     }
-    let (scene, truth, masks) = generated(DemoParams {
-        out: PathBuf::new(),
-        points: 300_000,
-        images: 12,
-        width: 1000,
-        height: 750,
-        seed,
-        contrast,
-    });
+    let TruthScene {
+        scene,
+        truth,
+        masks,
+    } = generated(suite_params(PathBuf::new(), seed, contrast, 300_000));
     let sets = random_photo_sets(masks.len(), 3, TRIPLES, seed);
     let site = Site::build(seed);
     let counted = sets
@@ -252,7 +238,11 @@ fn seed_23_end_corner_is_labelled_from_its_photo() {
         seed: 23,
         ..DemoParams::default()
     };
-    let (scene, truth, masks) = generated(params.clone());
+    let TruthScene {
+        scene,
+        truth,
+        masks,
+    } = generated(params.clone());
     let dir = scene_dir(&params);
     let objects: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("gt/objects.json")).unwrap())

@@ -346,26 +346,32 @@ mod tests {
         );
     }
 
-    /// A door leaf on the plane y = 5, seen from 60° off its normal: its own ranges span
-    /// about 1 m, more than the 0.2 m from the leaf to the opening's reveal that its glass
-    /// panel shows, so the depth clusters keep the reveal; the plane does not.
-    #[test]
-    fn what_the_panel_shows_just_behind_an_oblique_leaf_is_removed_and_a_solid_leaf_kept() {
-        let mut rng = crate::util::rng::SplitMix64::new(3);
+    /// A 1 × 2 m door leaf on the plane y = 5 (x and z from 0), 30 × 30 points with 2 mm of
+    /// noise from `seed`, and a camera 60° off its normal on the side x < 0.
+    fn oblique_leaf(seed: u64) -> (Vec<Vector3<f64>>, Vector3<f64>) {
+        let mut rng = crate::util::rng::SplitMix64::new(seed);
         let mut noise = || 0.002 * (rng.unit_f32() as f64 - 0.5);
-        let leaf: Vec<Vector3<f64>> = (0..900)
+        let leaf = (0..900)
             .map(|k| {
                 let (u, v) = (f64::from(k % 30) / 29.0, f64::from(k / 30) / 29.0);
                 Vector3::new(u, 5.0 + noise(), 2.0 * v)
             })
             .collect();
+        (leaf, Vector3::new(-2.9, 3.3, 1.0))
+    }
+
+    /// A door leaf on the plane y = 5, seen from 60° off its normal: its own ranges span
+    /// about 1 m, more than the 0.2 m from the leaf to the opening's reveal that its glass
+    /// panel shows, so the depth clusters keep the reveal; the plane does not.
+    #[test]
+    fn what_the_panel_shows_just_behind_an_oblique_leaf_is_removed_and_a_solid_leaf_kept() {
+        let (leaf, camera) = oblique_leaf(3);
         let reveal: Vec<Vector3<f64>> = (0..60)
             .map(|k| Vector3::new(1.0, 5.05 + 0.003 * f64::from(k), 0.8 + 0.01 * f64::from(k)))
             .collect();
         let corridor: Vec<Vector3<f64>> = (0..300)
             .map(|k| Vector3::new(0.3 + 0.001 * f64::from(k), 7.2, 0.9 + 0.003 * f64::from(k)))
             .collect();
-        let camera = Vector3::new(-2.9, 3.3, 1.0);
         let seen = [leaf.clone(), reveal.clone(), corridor.clone()].concat();
         let depths: Vec<f64> = seen.iter().map(|p| (p - camera).norm()).collect();
         let own = own_cluster(&depths, 0.02, 5).unwrap();
@@ -388,15 +394,7 @@ mod tests {
     /// and its wall, 1 cm behind, beside both the seen side and the hidden side x = 1.
     #[test]
     fn a_solid_leaf_keeps_its_seen_edge_and_loses_its_wall() {
-        let mut rng = crate::util::rng::SplitMix64::new(5);
-        let mut noise = || 0.002 * (rng.unit_f32() as f64 - 0.5);
-        let leaf: Vec<Vector3<f64>> = (0..900)
-            .map(|k| {
-                let (u, v) = (f64::from(k % 30) / 29.0, f64::from(k / 30) / 29.0);
-                Vector3::new(u, 5.0 + noise(), 2.0 * v)
-            })
-            .collect();
-        let camera = Vector3::new(-2.9, 3.3, 1.0);
+        let (leaf, camera) = oblique_leaf(5);
         let edge: Vec<Vector3<f64>> = (0..20)
             .map(|k| {
                 Vector3::new(
